@@ -1,0 +1,1 @@
+//! aviary-control: pure algorithms (no IPC).

@@ -1,0 +1,1 @@
+//! aviary-planning: pure algorithms (no IPC).

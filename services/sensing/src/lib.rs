@@ -1,0 +1,1 @@
+//! aviary-sensing: pure algorithms (no IPC).

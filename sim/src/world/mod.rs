@@ -1,0 +1,1 @@
+//! World geometry, collisions and ray-cast sensors (pure).
