@@ -1,4 +1,14 @@
 //! Aviary interfaces: math aliases, messages, schemas, topic names, scenario types and
 //! (feature `bus`) the typed iceoryx2 bus.
 
+#[cfg(feature = "bus")]
+pub mod bus;
 pub mod math;
+pub mod msgs;
+pub mod scenario;
+pub mod schedule;
+pub mod schema;
+pub mod topics;
+pub mod zero_copy;
+
+pub use nalgebra;

@@ -1,1 +1,47 @@
-//! aviary-planning: pure algorithms (no IPC).
+//! aviary-planning: the thesis chapter-5 reactive trajectory generator, as pure library
+//! code (no IPC).
+//!
+//! A kinematic reference model (eq. `equ:ch5:model3D`) is steered by pure pursuit
+//! (mode M1, eq. `equ:ch5:u_pp`) or by the sliding-mode obstacle-avoidance law in a fixed
+//! plane of avoidance (mode M2, eq. `equ:ch5:navigationLaw3D`), switched by rules R1/R2;
+//! it yields `p_r`, `v_r`, `a_r`, `ψ_r` for the trajectory-tracking controller.
+//!
+//! ```text
+//! steering_map        F(w₁, w₂), f(w₁, w₂)
+//! reference_model     ṗ_r = V s_r, ṡ_r = Ω, V̇ = c_v tanh(μ(V₀−V)); v_r, a_r; exact step
+//! pure_pursuit        V₀, Ω_PP
+//! obstacle_avoidance  χ, σ_d, plane of avoidance, Γ, Ω_OA
+//! switching_rules     R1, R2, guard predicates
+//! ch5_params          Ch5Params (thesis names, ch. 5 defaults) + validation
+//! reactive_ch5        Ch5State, step(): mode machine and planner step
+//! ```
+//!
+//! ```
+//! use aviary_interfaces::math::Vec3;
+//! use aviary_planning::{step, Ch5Params, Ch5State, PlannerInput};
+//!
+//! let params = Ch5Params::default();
+//! let goal = Vec3::new(6.0, 0.0, 1.0);
+//! let mut state = Ch5State::new(Vec3::new(0.0, 0.0, 1.0), Vec3::zeros(), goal, &params)?;
+//! let out = step(&mut state, &params, &PlannerInput { goal, dt: 0.01, obstacle: None });
+//! assert_eq!(out.position, Vec3::new(0.0, 0.0, 1.0));
+//! # Ok::<(), aviary_planning::Ch5InitError>(())
+//! ```
+
+pub mod ch5_params;
+pub mod obstacle_avoidance;
+pub mod pure_pursuit;
+pub mod reactive_ch5;
+pub mod reference_model;
+pub mod steering_map;
+pub mod switching_rules;
+
+pub use ch5_params::{Ch5Params, Ch5ParamsError, DistanceSource, YawMode};
+pub use obstacle_avoidance::{saturation, sliding_variable, AvoidancePlane};
+pub use pure_pursuit::{desired_speed, goal_error, pure_pursuit_rate};
+pub use reactive_ch5::{
+    step, AvoidanceManeuver, Ch5InitError, Ch5State, Mode, ModeSwitch, ObstacleObservation,
+    PlannerInput, PlannerOutput, SwitchReason,
+};
+pub use reference_model::{ReferenceModel, ReferenceState};
+pub use steering_map::{perpendicular_component, steering_map};

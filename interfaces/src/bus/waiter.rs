@@ -1,0 +1,82 @@
+//! Blocking on several listeners at once (iceoryx2 WaitSet), with a timeout and the
+//! termination request iceoryx2 turns SIGINT/SIGTERM into.
+
+use std::time::Duration;
+
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
+
+use super::{BusError, Ipc, Listener};
+
+/// What a wait ended with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitOutcome {
+    /// At least one listener was notified (its notifications are consumed): drain the
+    /// subscribers.
+    Notified,
+    /// The timeout passed without a notification.
+    TimedOut,
+    /// SIGINT/SIGTERM: finish and exit.
+    Terminate,
+}
+
+/// A WaitSet over a fixed set of listeners. Create the listeners and the `WaitSet`
+/// first, then the `Waiter` borrowing both.
+pub struct Waiter<'a> {
+    waitset: &'a WaitSet<Ipc>,
+    listeners: Vec<&'a Listener>,
+    _guards: Vec<WaitSetGuard<'a, 'a, Ipc>>,
+}
+
+/// A new WaitSet for a [`Waiter`].
+pub fn waitset() -> Result<WaitSet<Ipc>, BusError> {
+    WaitSetBuilder::new()
+        .create::<Ipc>()
+        .map_err(|e| BusError::port("create waitset", "", format!("{e:?}")))
+}
+
+impl<'a> Waiter<'a> {
+    pub fn new(waitset: &'a WaitSet<Ipc>, listeners: Vec<&'a Listener>) -> Result<Self, BusError> {
+        let mut guards = Vec::with_capacity(listeners.len());
+        for l in &listeners {
+            guards.push(
+                waitset
+                    .attach_notification(*l)
+                    .map_err(|e| BusError::port("attach listener", "", format!("{e:?}")))?,
+            );
+        }
+        Ok(Waiter {
+            waitset,
+            listeners,
+            _guards: guards,
+        })
+    }
+
+    /// Blocks until a listener is notified, `timeout` passes, or termination is
+    /// requested. Pending notifications of every listener are consumed, so the next
+    /// wait blocks again until something new arrives.
+    pub fn wait(&self, timeout: Duration) -> Result<WaitOutcome, BusError> {
+        let mut notified = false;
+        let result = self
+            .waitset
+            .wait_and_process_once_with_timeout(
+                |_id| {
+                    notified = true;
+                    CallbackProgression::Continue
+                },
+                timeout,
+            )
+            .map_err(|e| BusError::port("wait", "", format!("{e:?}")))?;
+        for l in &self.listeners {
+            l.try_wait(|_| {})
+                .map_err(|e| BusError::port("consume notification", "", format!("{e:?}")))?;
+        }
+        Ok(match result {
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                WaitOutcome::Terminate
+            }
+            _ if notified => WaitOutcome::Notified,
+            _ => WaitOutcome::TimedOut,
+        })
+    }
+}

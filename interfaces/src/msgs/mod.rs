@@ -1,0 +1,41 @@
+//! Messages: one file per type. Every message starts with a [`Header`] (`vehicle`,
+//! `frame`, `stamp_ns`, `seq`) and is `#[repr(C)]`, padding-free and `ZeroCopySend`.
+
+mod ack;
+mod clock;
+mod cloud;
+mod command;
+mod event;
+mod header;
+mod perception;
+mod reference;
+mod state;
+
+pub use ack::{RecorderAck, RunStats};
+pub use clock::{Clock, CLOCK_FINAL};
+pub use cloud::{CloudHeader, Point};
+pub use command::AttitudeThrust;
+pub use event::{event_kind, Event, EVENT_SOURCE_LEN, EVENT_TEXT_LEN};
+pub use header::{frame_id, Header, Stamped, RUN_LEVEL};
+pub use perception::Perception;
+pub use reference::{TrajectoryReference, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT};
+pub use state::{quat_to_array, State, STATUS_COLLIDING, STATUS_GOAL_REACHED};
+
+use crate::schema::{MessageSchema, Schema};
+
+/// Schemas of every message type (for `aviary interfaces`, the recorder, replay).
+pub fn all_schemas() -> Vec<&'static MessageSchema> {
+    vec![
+        Header::schema(),
+        Clock::schema(),
+        State::schema(),
+        Point::schema(),
+        CloudHeader::schema(),
+        Perception::schema(),
+        TrajectoryReference::schema(),
+        AttitudeThrust::schema(),
+        Event::schema(),
+        RecorderAck::schema(),
+        RunStats::schema(),
+    ]
+}

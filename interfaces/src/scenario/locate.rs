@@ -1,0 +1,56 @@
+//! Finding the line of a key path in TOML text (for semantic validation errors).
+
+/// 1-based line of byte offset `pos` in `text`.
+pub fn line_of(text: &str, pos: usize) -> usize {
+    text.as_bytes()[..pos.min(text.len())]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
+}
+
+/// One step of a key path: a table key or an array index.
+#[derive(Debug, Clone)]
+pub enum Key {
+    Name(&'static str),
+    Index(usize),
+}
+
+/// Line of the deepest existing element of `path` in `text` (the key itself if
+/// present), or `None` if the text does not parse.
+pub fn line_of_path(text: &str, path: &[Key]) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut best = None;
+    let mut table: Option<&DeTable> = Some(root.get_ref());
+    let mut array: Option<&toml::de::DeArray> = None;
+    for k in path {
+        match k {
+            Key::Name(name) => {
+                let t = table?;
+                let (key, value) = t.get_key_value(*name)?;
+                best = Some(key.span().start);
+                table = None;
+                array = None;
+                match value.get_ref() {
+                    DeValue::Table(t) => table = Some(t),
+                    DeValue::Array(a) => array = Some(a),
+                    _ => {}
+                }
+            }
+            Key::Index(i) => {
+                let a = array?;
+                let v = a.get(*i)?;
+                best = Some(v.span().start);
+                table = None;
+                array = None;
+                match v.get_ref() {
+                    DeValue::Table(t) => table = Some(t),
+                    DeValue::Array(a) => array = Some(a),
+                    _ => {}
+                }
+            }
+        }
+    }
+    best.map(|p| line_of(text, p))
+}

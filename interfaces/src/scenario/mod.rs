@@ -1,0 +1,38 @@
+//! Scenario files (TOML): typed, `deny_unknown_fields`, validated raw → checked before
+//! anything starts. Parameters of the navigation strategy keep the thesis's names.
+//!
+//! ```text
+//! let scenario = Scenario::from_file("sim/scenarios/ch5_case1.toml")?;  // parse + validate
+//! ```
+
+mod locate;
+mod types;
+mod validate;
+
+pub use types::*;
+pub use validate::ScenarioError;
+
+use std::path::Path;
+
+impl Scenario {
+    /// Parses and validates a scenario; errors name the field and its line.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            origin: origin.to_string(),
+            line: e.span().map(|s| locate::line_of(text, s.start)),
+            message: e.message().to_string(),
+        })?;
+        validate::validate(&scenario, text, origin)?;
+        Ok(scenario)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &path.display().to_string())
+    }
+}

@@ -1,0 +1,392 @@
+//! Scenario types. Units are SI unless the field name says otherwise (`_deg`, `_hz`).
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name (used in recording file names): `[a-z0-9_-]`.
+    pub name: String,
+    /// What the scenario shows (free text).
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random number generator of the run (sensor noise, …).
+    #[serde(default)]
+    pub seed: u64,
+    pub sim: SimConfig,
+    #[serde(default)]
+    pub lockstep: LockstepConfig,
+    #[serde(default)]
+    pub rates: Rates,
+    #[serde(default)]
+    pub world: WorldConfig,
+    pub vehicles: Vec<VehicleConfig>,
+    pub strategy: StrategyConfig,
+    pub control: ControlConfig,
+    pub success: SuccessCriteria,
+}
+
+/// Simulator settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics rate = lockstep frame rate [Hz] (RK4 step dt = 1 / physics_hz).
+    pub physics_hz: f64,
+    /// Maximum simulated duration [s]; the run ends earlier once every vehicle has
+    /// reached its goal and `settle_s` has passed.
+    pub duration_s: f64,
+    /// Simulated time to keep flying after the last vehicle reached its goal [s].
+    #[serde(default = "default_settle")]
+    pub settle_s: f64,
+}
+
+fn default_settle() -> f64 {
+    1.0
+}
+
+/// Lockstep settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LockstepConfig {
+    /// A process whose due output is later than this (wall clock) is a fault [s].
+    #[serde(default = "default_timeout")]
+    pub timeout_s: f64,
+    /// The sim never runs more than this many frames ahead of the recorder and of the
+    /// lagging participants (sensing). Subscriber buffers are sized for it.
+    #[serde(default = "default_lag")]
+    pub max_lag_frames: u64,
+}
+
+fn default_timeout() -> f64 {
+    10.0
+}
+fn default_lag() -> u64 {
+    100
+}
+
+impl Default for LockstepConfig {
+    fn default() -> Self {
+        Self {
+            timeout_s: default_timeout(),
+            max_lag_frames: default_lag(),
+        }
+    }
+}
+
+/// Rates of the periodic roles [Hz]; each becomes a whole number of frames
+/// (period = round(physics_hz / rate)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rates {
+    /// Vehicle state publication.
+    #[serde(default = "default_100")]
+    pub state_hz: f64,
+    /// Planner (reference generation).
+    #[serde(default = "default_100")]
+    pub planning_hz: f64,
+    /// Tracking controller (attitude-thrust commands).
+    #[serde(default = "default_100")]
+    pub control_hz: f64,
+}
+
+fn default_100() -> f64 {
+    100.0
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Self {
+            state_hz: 100.0,
+            planning_hz: 100.0,
+            control_hz: 100.0,
+        }
+    }
+}
+
+/// The static world.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldConfig {
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleConfig>,
+}
+
+/// One obstacle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ObstacleConfig {
+    Sphere {
+        /// Centre, world ENU [m].
+        center: [f64; 3],
+        /// [m]
+        radius: f64,
+    },
+    Box {
+        /// Centre, world ENU [m].
+        center: [f64; 3],
+        /// Half extents along the box axes [m].
+        half_extents: [f64; 3],
+        /// Rotation about world z [deg].
+        #[serde(default)]
+        yaw_deg: f64,
+    },
+    Cylinder {
+        /// Centre (mid-height), world ENU [m]; axis along world z.
+        center: [f64; 3],
+        /// [m]
+        radius: f64,
+        /// Half of the height [m].
+        half_height: f64,
+    },
+    Mesh {
+        /// Vertices, world ENU [m].
+        vertices: Vec<[f64; 3]>,
+        /// Triangles as vertex indices (counter-clockwise seen from outside).
+        triangles: Vec<[u32; 3]>,
+    },
+}
+
+/// Vehicle model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum VehicleModel {
+    /// Rigid-body quadrotor with rotors and an attitude flight controller (thesis ch5).
+    Quadrotor,
+}
+
+/// Quadrotor parameter preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Preset {
+    /// ~1 kg research quadrotor.
+    Research1kg,
+    /// Crazyflie 2.x micro quadrotor.
+    Crazyflie,
+}
+
+/// One vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleConfig {
+    /// Name (for messages and summaries).
+    pub name: String,
+    #[serde(default = "default_model")]
+    pub model: VehicleModel,
+    #[serde(default = "default_preset")]
+    pub preset: Preset,
+    /// Start position (hovering), world ENU [m].
+    pub start: [f64; 3],
+    /// Initial yaw [deg].
+    #[serde(default)]
+    pub start_yaw_deg: f64,
+    /// Goal position, world ENU [m].
+    pub goal: [f64; 3],
+    /// Fixed safe direction ī_T (normalised by the sensing service), as the thesis
+    /// experiments fixed it; absent: computed from the cloud's geometry.
+    #[serde(default, rename = "i_T")]
+    pub i_t: Option<[f64; 3]>,
+    /// Depth camera; absent: defaults (87°×58°, 10 m, 160×120, 30 Hz).
+    #[serde(default)]
+    pub camera: CameraConfig,
+}
+
+fn default_model() -> VehicleModel {
+    VehicleModel::Quadrotor
+}
+fn default_preset() -> Preset {
+    Preset::Research1kg
+}
+
+/// Depth camera, looking along the body x axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraConfig {
+    #[serde(default = "default_width")]
+    pub width: u32,
+    #[serde(default = "default_height")]
+    pub height: u32,
+    #[serde(default = "default_cam_rate")]
+    pub rate_hz: f64,
+    #[serde(default = "default_hfov")]
+    pub h_fov_deg: f64,
+    #[serde(default = "default_vfov")]
+    pub v_fov_deg: f64,
+    /// [m]
+    #[serde(default = "default_range")]
+    pub range_max: f64,
+    /// [m]
+    #[serde(default = "default_range_min")]
+    pub range_min: f64,
+    /// Standard deviation of Gaussian range noise [m].
+    #[serde(default)]
+    pub noise_std: f64,
+}
+
+fn default_width() -> u32 {
+    160
+}
+fn default_height() -> u32 {
+    120
+}
+fn default_cam_rate() -> f64 {
+    30.0
+}
+fn default_hfov() -> f64 {
+    87.0
+}
+fn default_vfov() -> f64 {
+    58.0
+}
+fn default_range() -> f64 {
+    10.0
+}
+fn default_range_min() -> f64 {
+    0.1
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            width: default_width(),
+            height: default_height(),
+            rate_hz: default_cam_rate(),
+            h_fov_deg: default_hfov(),
+            v_fov_deg: default_vfov(),
+            range_max: default_range(),
+            range_min: default_range_min(),
+            noise_std: 0.0,
+        }
+    }
+}
+
+/// Navigation strategy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum StrategyConfig {
+    /// Thesis ch5: reactive trajectory generation (pure pursuit + obstacle avoidance
+    /// with a plane of avoidance, rules R1/R2).
+    ReactiveCh5(ReactiveCh5Config),
+}
+
+/// Thesis ch5 parameters, under the thesis's names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReactiveCh5Config {
+    /// Obstacle avoidance enabled (false: pure pursuit only, for comparisons).
+    #[serde(default = "default_true")]
+    pub avoidance: bool,
+    /// V̄, cruise speed [m/s].
+    #[serde(rename = "V_bar")]
+    pub v_bar: f64,
+    /// Ω_max, maximum turn rate [rad/s].
+    #[serde(rename = "Omega_max")]
+    pub omega_max: f64,
+    /// c_v, speed-loop gain [m/s²].
+    pub c_v: f64,
+    /// μ, steepness of the tanh terms.
+    pub mu: f64,
+    /// d0, desired distance to keep around obstacles [m].
+    pub d0: f64,
+    /// C, switching distance of rule R1 [m].
+    #[serde(rename = "C")]
+    pub c: f64,
+    /// δ, saturation bound of χ.
+    pub delta: f64,
+    /// γ, slope of χ.
+    pub gamma: f64,
+    /// ε of rule R2 (d ≤ d0 + ε) [m].
+    pub epsilon: f64,
+    /// ε̄, heading tolerance of rule R2 [rad].
+    pub epsilon_bar: f64,
+    /// Tolerance around C in rule R1 [m].
+    #[serde(default = "default_c_tol")]
+    pub c_tolerance: f64,
+    /// Fixed reference yaw ψ_r [deg]; absent: align with the heading s_r.
+    #[serde(default)]
+    pub yaw_deg: Option<f64>,
+}
+
+fn default_true() -> bool {
+    true
+}
+fn default_c_tol() -> f64 {
+    0.05
+}
+
+/// Tracking controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ControlConfig {
+    /// Sliding-mode + differential-flatness controller (thesis ch5/ch7).
+    SmcFlatness(SmcFlatnessConfig),
+}
+
+/// SMC + differential flatness gains (thesis names).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmcFlatnessConfig {
+    /// diag(C1) (K1 in ch7).
+    #[serde(rename = "C1")]
+    pub c1: [f64; 3],
+    /// diag(C2) (K2 in ch7).
+    #[serde(rename = "C2")]
+    pub c2: [f64; 3],
+    /// μ of the tanh/sech² terms.
+    pub mu: f64,
+}
+
+/// What must hold for `aviary run` to exit 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuccessCriteria {
+    /// Every vehicle must reach its goal.
+    #[serde(default = "default_true")]
+    pub goal_reached: bool,
+    /// A vehicle has reached its goal within this distance [m].
+    pub goal_tolerance: f64,
+    /// Minimum clearance to any obstacle surface, d_safe [m].
+    pub min_clearance: f64,
+    /// No collision may occur.
+    #[serde(default = "default_true")]
+    pub no_collision: bool,
+    /// Latest sim time at which every goal must be reached [s].
+    pub max_mission_time_s: f64,
+}
+
+impl Scenario {
+    /// Frame length [s].
+    pub fn dt(&self) -> f64 {
+        1.0 / self.sim.physics_hz
+    }
+
+    /// Frame length [ns].
+    pub fn dt_ns(&self) -> u64 {
+        (1e9 / self.sim.physics_hz).round() as u64
+    }
+
+    /// Period of a role running at `rate_hz`, in whole frames (≥ 1).
+    pub fn period_frames(&self, rate_hz: f64) -> u64 {
+        ((self.sim.physics_hz / rate_hz).round() as u64).max(1)
+    }
+
+    /// Final frame index (duration / dt).
+    pub fn final_frame(&self) -> u64 {
+        (self.sim.duration_s * self.sim.physics_hz).round() as u64
+    }
+
+    /// Largest number of points any vehicle's camera can produce per cloud.
+    pub fn max_cloud_points(&self) -> usize {
+        self.vehicles
+            .iter()
+            .map(|v| v.camera.width as usize * v.camera.height as usize)
+            .max()
+            .unwrap_or(1)
+            .max(1)
+    }
+}

@@ -1,0 +1,412 @@
+//! Semantic validation of a parsed scenario (raw → checked). Every error names the
+//! field (dotted path) and its line in the file.
+
+use super::locate::{line_of_path, Key};
+use super::types::*;
+
+/// Why a scenario was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    #[error("cannot read scenario {path}: {message}")]
+    Io { path: String, message: String },
+    #[error("{origin}{}: {message}", fmt_line(*.line))]
+    Parse {
+        origin: String,
+        line: Option<usize>,
+        message: String,
+    },
+    #[error("{origin}{}: field `{field}`: {message}", fmt_line(*.line))]
+    Invalid {
+        origin: String,
+        field: String,
+        line: Option<usize>,
+        message: String,
+    },
+}
+
+fn fmt_line(line: Option<usize>) -> String {
+    line.map(|l| format!(":{l}")).unwrap_or_default()
+}
+
+struct Checker<'a> {
+    text: &'a str,
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn fail(&self, path: &[Key], message: impl Into<String>) -> ScenarioError {
+        let mut field = String::new();
+        for k in path {
+            match k {
+                Key::Name(n) => {
+                    if !field.is_empty() {
+                        field.push('.');
+                    }
+                    field.push_str(n);
+                }
+                Key::Index(i) => field.push_str(&format!("[{i}]")),
+            }
+        }
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            line: line_of_path(self.text, path),
+            field,
+            message: message.into(),
+        }
+    }
+
+    fn finite(&self, path: &[Key], v: f64) -> Result<(), ScenarioError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.fail(path, format!("must be a finite number, got {v}")))
+        }
+    }
+
+    fn positive(&self, path: &[Key], v: f64) -> Result<(), ScenarioError> {
+        self.finite(path, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.fail(path, format!("must be positive, got {v}")))
+        }
+    }
+
+    fn non_negative(&self, path: &[Key], v: f64) -> Result<(), ScenarioError> {
+        self.finite(path, v)?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.fail(path, format!("must not be negative, got {v}")))
+        }
+    }
+
+    fn finite3(&self, path: &[Key], v: &[f64; 3]) -> Result<(), ScenarioError> {
+        for x in v {
+            if !x.is_finite() {
+                return Err(self.fail(path, format!("must be finite, got {v:?}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+use Key::{Index as I, Name as N};
+
+/// Validates everything that can be checked before a process starts.
+pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioError> {
+    let c = Checker { text, origin };
+    if s.name.is_empty()
+        || s.name.len() > 48
+        || !s
+            .name
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-')
+    {
+        return Err(c.fail(&[N("name")], "must be 1–48 characters of [a-z0-9_-]"));
+    }
+    c.positive(&[N("sim"), N("physics_hz")], s.sim.physics_hz)?;
+    if s.sim.physics_hz > 100_000.0 {
+        return Err(c.fail(&[N("sim"), N("physics_hz")], "must be at most 100000 Hz"));
+    }
+    c.positive(&[N("sim"), N("duration_s")], s.sim.duration_s)?;
+    c.non_negative(&[N("sim"), N("settle_s")], s.sim.settle_s)?;
+    c.positive(&[N("lockstep"), N("timeout_s")], s.lockstep.timeout_s)?;
+    if s.lockstep.max_lag_frames == 0 || s.lockstep.max_lag_frames > 100_000 {
+        return Err(c.fail(
+            &[N("lockstep"), N("max_lag_frames")],
+            "must be between 1 and 100000",
+        ));
+    }
+    for (name, rate) in [
+        ("state_hz", s.rates.state_hz),
+        ("planning_hz", s.rates.planning_hz),
+        ("control_hz", s.rates.control_hz),
+    ] {
+        c.positive(&[N("rates"), N(name)], rate)?;
+        if rate > s.sim.physics_hz {
+            return Err(c.fail(
+                &[N("rates"), N(name)],
+                format!("{rate} Hz is above sim.physics_hz = {}", s.sim.physics_hz),
+            ));
+        }
+    }
+    let p_state = s.period_frames(s.rates.state_hz);
+    for (name, rate) in [
+        ("planning_hz", s.rates.planning_hz),
+        ("control_hz", s.rates.control_hz),
+    ] {
+        if s.period_frames(rate) % p_state != 0 {
+            return Err(c.fail(
+                &[N("rates"), N(name)],
+                format!(
+                    "its period ({} frames) must be a multiple of the state period ({p_state} frames)",
+                    s.period_frames(rate)
+                ),
+            ));
+        }
+    }
+
+    for (i, o) in s.world.obstacles.iter().enumerate() {
+        let base = [N("world"), N("obstacles"), I(i)];
+        let at = |k: &'static str| [base[0].clone(), base[1].clone(), I(i), N(k)];
+        match o {
+            ObstacleConfig::Sphere { center, radius } => {
+                c.finite3(&at("center"), center)?;
+                c.positive(&at("radius"), *radius)?;
+            }
+            ObstacleConfig::Box {
+                center,
+                half_extents,
+                yaw_deg,
+            } => {
+                c.finite3(&at("center"), center)?;
+                for h in half_extents {
+                    c.positive(&at("half_extents"), *h)?;
+                }
+                c.finite(&at("yaw_deg"), *yaw_deg)?;
+            }
+            ObstacleConfig::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => {
+                c.finite3(&at("center"), center)?;
+                c.positive(&at("radius"), *radius)?;
+                c.positive(&at("half_height"), *half_height)?;
+            }
+            ObstacleConfig::Mesh {
+                vertices,
+                triangles,
+            } => {
+                if vertices.len() < 3 || triangles.is_empty() {
+                    return Err(c.fail(&base, "a mesh needs at least 3 vertices and 1 triangle"));
+                }
+                for (j, v) in vertices.iter().enumerate() {
+                    let p = [base[0].clone(), base[1].clone(), I(i), N("vertices"), I(j)];
+                    c.finite3(&p, v)?;
+                }
+                for (j, t) in triangles.iter().enumerate() {
+                    if t.iter().any(|&k| k as usize >= vertices.len()) {
+                        let p = [base[0].clone(), base[1].clone(), I(i), N("triangles"), I(j)];
+                        return Err(c.fail(
+                            &p,
+                            format!(
+                                "vertex index out of range (mesh has {} vertices)",
+                                vertices.len()
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+
+    if s.vehicles.is_empty() {
+        return Err(c.fail(
+            &[N("vehicles")],
+            "at least one [[vehicles]] entry is required",
+        ));
+    }
+    if s.vehicles.len() > 1024 {
+        return Err(c.fail(&[N("vehicles")], "at most 1024 vehicles"));
+    }
+    for (i, v) in s.vehicles.iter().enumerate() {
+        let at = |k: &'static str| [N("vehicles"), I(i), N(k)];
+        if v.name.is_empty() || v.name.len() > 31 {
+            return Err(c.fail(&at("name"), "must be 1–31 characters"));
+        }
+        if s.vehicles[..i].iter().any(|o| o.name == v.name) {
+            return Err(c.fail(&at("name"), format!("duplicate vehicle name `{}`", v.name)));
+        }
+        c.finite3(&at("start"), &v.start)?;
+        c.finite3(&at("goal"), &v.goal)?;
+        c.finite(&at("start_yaw_deg"), v.start_yaw_deg)?;
+        for (k, o) in s.world.obstacles.iter().enumerate() {
+            if point_inside(o, v.goal) {
+                return Err(c.fail(
+                    &at("goal"),
+                    format!("goal {:?} is inside obstacle world.obstacles[{k}]", v.goal),
+                ));
+            }
+            if point_inside(o, v.start) {
+                return Err(c.fail(
+                    &at("start"),
+                    format!(
+                        "start {:?} is inside obstacle world.obstacles[{k}]",
+                        v.start
+                    ),
+                ));
+            }
+        }
+        if let Some(it) = &v.i_t {
+            c.finite3(&at("i_T"), it)?;
+            if it.iter().map(|x| x * x).sum::<f64>() < 1e-12 {
+                return Err(c.fail(&at("i_T"), "must not be the zero vector"));
+            }
+        }
+        let cam = &v.camera;
+        let cat = |k: &'static str| [N("vehicles"), I(i), N("camera"), N(k)];
+        if cam.width == 0 || cam.width > 4096 {
+            return Err(c.fail(&cat("width"), "must be between 1 and 4096"));
+        }
+        if cam.height == 0 || cam.height > 4096 {
+            return Err(c.fail(&cat("height"), "must be between 1 and 4096"));
+        }
+        c.positive(&cat("rate_hz"), cam.rate_hz)?;
+        if cam.rate_hz > s.sim.physics_hz {
+            return Err(c.fail(&cat("rate_hz"), "must not exceed sim.physics_hz"));
+        }
+        for (k, fov) in [("h_fov_deg", cam.h_fov_deg), ("v_fov_deg", cam.v_fov_deg)] {
+            c.positive(&cat(k), fov)?;
+            if fov >= 179.0 {
+                return Err(c.fail(&cat(k), "must be below 179° (pinhole camera)"));
+            }
+        }
+        c.positive(&cat("range_min"), cam.range_min)?;
+        c.positive(&cat("range_max"), cam.range_max)?;
+        if cam.range_max <= cam.range_min {
+            return Err(c.fail(&cat("range_max"), "must be greater than range_min"));
+        }
+        c.non_negative(&cat("noise_std"), cam.noise_std)?;
+    }
+
+    match &s.strategy {
+        StrategyConfig::ReactiveCh5(p) => {
+            let at = |k: &'static str| [N("strategy"), N(k)];
+            for (k, v) in [
+                ("V_bar", p.v_bar),
+                ("Omega_max", p.omega_max),
+                ("c_v", p.c_v),
+                ("mu", p.mu),
+                ("d0", p.d0),
+                ("C", p.c),
+                ("delta", p.delta),
+                ("gamma", p.gamma),
+                ("epsilon", p.epsilon),
+                ("epsilon_bar", p.epsilon_bar),
+            ] {
+                c.positive(&at(k), v)?;
+            }
+            c.non_negative(&at("c_tolerance"), p.c_tolerance)?;
+            if p.c <= p.d0 {
+                return Err(c.fail(
+                    &at("C"),
+                    format!(
+                        "the switching distance C = {} must exceed d0 = {}",
+                        p.c, p.d0
+                    ),
+                ));
+            }
+            if let Some(y) = p.yaw_deg {
+                c.finite(&at("yaw_deg"), y)?;
+            }
+        }
+    }
+    match &s.control {
+        ControlConfig::SmcFlatness(g) => {
+            for x in g.c1 {
+                c.positive(&[N("control"), N("C1")], x)?;
+            }
+            for x in g.c2 {
+                c.positive(&[N("control"), N("C2")], x)?;
+            }
+            c.positive(&[N("control"), N("mu")], g.mu)?;
+        }
+    }
+    c.positive(
+        &[N("success"), N("goal_tolerance")],
+        s.success.goal_tolerance,
+    )?;
+    c.non_negative(&[N("success"), N("min_clearance")], s.success.min_clearance)?;
+    c.positive(
+        &[N("success"), N("max_mission_time_s")],
+        s.success.max_mission_time_s,
+    )?;
+    Ok(())
+}
+
+/// Whether `p` lies inside obstacle `o` (analytic for primitives, ray parity for
+/// meshes).
+pub fn point_inside(o: &ObstacleConfig, p: [f64; 3]) -> bool {
+    let d = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    match o {
+        ObstacleConfig::Sphere { center, radius } => {
+            let v = d(p, *center);
+            v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < radius * radius
+        }
+        ObstacleConfig::Box {
+            center,
+            half_extents,
+            yaw_deg,
+        } => {
+            let v = d(p, *center);
+            let (s, co) = yaw_deg.to_radians().sin_cos();
+            let x = co * v[0] + s * v[1];
+            let y = -s * v[0] + co * v[1];
+            x.abs() < half_extents[0] && y.abs() < half_extents[1] && v[2].abs() < half_extents[2]
+        }
+        ObstacleConfig::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => {
+            let v = d(p, *center);
+            v[0] * v[0] + v[1] * v[1] < radius * radius && v[2].abs() < *half_height
+        }
+        ObstacleConfig::Mesh {
+            vertices,
+            triangles,
+        } => {
+            // Parity of crossings of a ray along a fixed irrational-ish direction.
+            let dir = [0.577_215_664_9, 0.618_033_988_7, 0.527_864_045];
+            let mut crossings = 0;
+            for t in triangles {
+                let (Some(a), Some(b), Some(cc)) = (
+                    vertices.get(t[0] as usize),
+                    vertices.get(t[1] as usize),
+                    vertices.get(t[2] as usize),
+                ) else {
+                    continue;
+                };
+                if ray_hits_triangle(p, dir, *a, *b, *cc) {
+                    crossings += 1;
+                }
+            }
+            crossings % 2 == 1
+        }
+    }
+}
+
+/// Möller–Trumbore ray/triangle test (t > 0).
+fn ray_hits_triangle(o: [f64; 3], d: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> bool {
+    let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let cross = |x: [f64; 3], y: [f64; 3]| {
+        [
+            x[1] * y[2] - x[2] * y[1],
+            x[2] * y[0] - x[0] * y[2],
+            x[0] * y[1] - x[1] * y[0],
+        ]
+    };
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let e1 = sub(b, a);
+    let e2 = sub(c, a);
+    let h = cross(d, e2);
+    let det = dot(e1, h);
+    if det.abs() < 1e-12 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = sub(o, a);
+    let u = inv * dot(s, h);
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = cross(s, e1);
+    let v = inv * dot(d, q);
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    inv * dot(e2, q) > 1e-12
+}

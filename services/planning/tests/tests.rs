@@ -1,0 +1,3 @@
+//! Integration tests of aviary-planning (one binary; modules under `cases/`).
+
+mod cases;
