@@ -137,7 +137,7 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         ("planning_hz", s.rates.planning_hz),
         ("control_hz", s.rates.control_hz),
     ] {
-        if s.period_frames(rate) % p_state != 0 {
+        if !s.period_frames(rate).is_multiple_of(p_state) {
             return Err(c.fail(
                 &[N("rates"), N(name)],
                 format!(
