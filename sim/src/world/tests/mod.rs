@@ -5,7 +5,6 @@ mod camera;
 mod queries;
 mod rays;
 mod validation;
-mod perf_tmp;
 
 use aviary_interfaces::math::Vec3;
 use rand::{Rng, SeedableRng};
