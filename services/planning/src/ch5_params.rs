@@ -70,7 +70,8 @@ pub struct Ch5Params {
     /// 0.02 m: four 10 ms steps at 0.5 m/s, robust to 30 Hz observations.
     pub r1_tolerance: f64,
     /// Goal tolerance [m]: within it the goal counts as reached; `V₀ = 0`, `Ω = 0` until
-    /// the goal moves. Default 0.05 m.
+    /// the goal moves. Default 0.01 m (the approach `V₀ = V̄ tanh(μ‖p_e‖)` is overdamped at
+    /// the defaults, so the reference creeps in without overshoot; latching only stops it).
     pub goal_tolerance: f64,
     /// Hover speed [m/s]: below it `s_r(0)` points at the goal instead of along `v(0)`
     /// (ch. 5 remark on initial conditions). Default 0.05 m/s.
@@ -97,7 +98,7 @@ impl Default for Ch5Params {
             epsilon: 0.1,
             epsilon_bar: 0.1,
             r1_tolerance: 0.02,
-            goal_tolerance: 0.05,
+            goal_tolerance: 0.01,
             hover_speed: 0.05,
             avoidance_enabled: true,
             distance_source: DistanceSource::ReferenceGradient,

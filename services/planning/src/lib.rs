@@ -28,6 +28,10 @@
 //! # Ok::<(), aviary_planning::Ch5InitError>(())
 //! ```
 
+#![warn(missing_docs)]
+// Units are written in brackets (`[m]`, `[m/s]`), house style; they are not links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 pub mod ch5_params;
 pub mod obstacle_avoidance;
 pub mod pure_pursuit;

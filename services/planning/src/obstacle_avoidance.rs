@@ -70,9 +70,11 @@ impl AvoidancePlane {
         position: &Vec3,
         nearest: &Vec3,
     ) -> Self {
-        let i_t = safe_direction.normalize();
+        let i_t = safe_direction
+            .try_normalize(0.0)
+            .unwrap_or_else(Vec3::zeros);
         let mut turn = perpendicular_component(heading, &i_t);
-        if !(turn.norm() > PLANE_TOLERANCE) {
+        if turn.norm().is_nan() || turn.norm() <= PLANE_TOLERANCE {
             let away = position - nearest;
             let away_perp = perpendicular_component(heading, &away);
             turn = if away_perp.norm() > PLANE_TOLERANCE * away.norm() {

@@ -1,1 +1,38 @@
-//! aviary-sensing: pure algorithms (no IPC).
+//! aviary-sensing: perception for the thesis chapter-5 reactive planner, as pure library
+//! code (no IPC).
+//!
+//! From one depth cloud (sensor frame) and the vehicle's pose, velocity and goal, it
+//! extracts what the obstacle-avoidance law (eq. `equ:ch5:navigationLaw3D`) needs: the
+//! distance `d` to the nearest obstacle, its rate `ḋ`, the nearest point and a safe
+//! direction `i_T`, keeping a short world-frame memory so `d` survives the obstacle
+//! leaving the camera's field of view while the vehicle flies around it.
+//!
+//! ```text
+//! sensor_cloud        sensor → world transform, range filtering
+//! nearest_obstacle    nearest point and d
+//! obstacle_memory     voxel memory with horizon and radius
+//! distance_rate       ḋ by finite differences (+ filter, restarts)
+//! safe_direction      i_T from the silhouette around the goal direction, or override
+//! sensing_params      SensingParams + validation
+//! perceive            SensingState, CloudInput, Perception, perceive()
+//! ```
+
+#![warn(missing_docs)]
+// Units are written in brackets (`[m]`, `[m/s]`), house style; they are not links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
+pub mod distance_rate;
+pub mod nearest_obstacle;
+pub mod obstacle_memory;
+pub mod perceive;
+pub mod safe_direction;
+pub mod sensing_params;
+pub mod sensor_cloud;
+
+pub use distance_rate::{DistanceRate, DistanceRateParams};
+pub use nearest_obstacle::nearest_point;
+pub use obstacle_memory::{MemoryParams, ObstacleMemory};
+pub use perceive::{perceive, CloudInput, Perception, SensingState};
+pub use safe_direction::{goal_direction, safe_direction, SafeDirectionParams};
+pub use sensing_params::{SensingParams, SensingParamsError};
+pub use sensor_cloud::to_world;

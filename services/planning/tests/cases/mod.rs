@@ -3,4 +3,5 @@ mod mode_switching;
 mod properties;
 mod reference;
 mod rng;
+mod sensing_in_the_loop;
 mod sphere;

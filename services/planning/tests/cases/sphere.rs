@@ -1,7 +1,9 @@
 //! Analytic sphere obstacle and the closed-loop kinematic simulation of the planner.
 
 use aviary_interfaces::math::Vec3;
-use aviary_planning::{step, Ch5Params, Ch5State, ModeSwitch, ObstacleObservation, PlannerInput, PlannerOutput};
+use aviary_planning::{
+    step, Ch5Params, Ch5State, ModeSwitch, ObstacleObservation, PlannerInput, PlannerOutput,
+};
 
 pub struct Sphere {
     pub centre: Vec3,
@@ -50,7 +52,14 @@ pub struct Run {
 
 /// Runs the planner alone (the vehicle is the reference) from hover at START towards
 /// GOAL for `duration` [s]; the obstacle is observed every `observe_every` steps.
-pub fn simulate(params: &Ch5Params, sphere: &Sphere, safe_direction: Vec3, observe_every: usize, dt: f64, duration: f64) -> Run {
+pub fn simulate(
+    params: &Ch5Params,
+    sphere: &Sphere,
+    safe_direction: Vec3,
+    observe_every: usize,
+    dt: f64,
+    duration: f64,
+) -> Run {
     let mut state = Ch5State::new(START, Vec3::zeros(), GOAL, params).expect("valid init");
     let mut observation = None;
     let mut outputs = Vec::new();

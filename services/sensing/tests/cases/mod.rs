@@ -1,0 +1,5 @@
+mod camera;
+mod direction;
+mod memory;
+mod nearest;
+mod rate;

@@ -1,0 +1,3 @@
+//! Integration tests of aviary-sensing (one binary; modules under `cases/`).
+
+mod cases;

@@ -1,0 +1,73 @@
+//! Building the simulator's world and vehicles from a scenario.
+
+use aviary_interfaces::math::{Quat, Vec3};
+use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, Preset, WorldConfig};
+
+use crate::dynamics::QuadrotorParams;
+use crate::world::{DepthCameraParams, ObstacleShape, World, WorldError};
+
+/// The world of a scenario.
+pub fn world_from_config(cfg: &WorldConfig) -> Result<World, WorldError> {
+    let shapes = cfg
+        .obstacles
+        .iter()
+        .map(|o| match o {
+            ObstacleConfig::Sphere { center, radius } => ObstacleShape::Sphere {
+                center: Vec3::from(*center),
+                radius: *radius,
+            },
+            ObstacleConfig::Box {
+                center,
+                half_extents,
+                yaw_deg,
+            } => ObstacleShape::Box {
+                center: Vec3::from(*center),
+                half_extents: Vec3::from(*half_extents),
+                yaw: yaw_deg.to_radians(),
+            },
+            ObstacleConfig::Cylinder {
+                center,
+                radius,
+                half_height,
+            } => ObstacleShape::Cylinder {
+                center: Vec3::from(*center),
+                radius: *radius,
+                half_height: *half_height,
+            },
+            ObstacleConfig::Mesh {
+                vertices,
+                triangles,
+            } => ObstacleShape::Mesh {
+                vertices: vertices.iter().map(|v| Vec3::from(*v)).collect(),
+                triangles: triangles.clone(),
+            },
+        })
+        .collect();
+    World::new(shapes)
+}
+
+/// Quadrotor parameters of a preset.
+pub fn preset_params(p: Preset) -> QuadrotorParams {
+    match p {
+        Preset::Crazyflie => QuadrotorParams::crazyflie(),
+        Preset::Research1kg => QuadrotorParams::research_1kg(),
+    }
+}
+
+/// Depth camera parameters of a vehicle's camera config.
+pub fn camera_params(c: &CameraConfig) -> DepthCameraParams {
+    DepthCameraParams {
+        width: c.width,
+        height: c.height,
+        h_fov: c.h_fov_deg.to_radians(),
+        v_fov: c.v_fov_deg.to_radians(),
+        range_max: c.range_max,
+        range_min: c.range_min,
+        noise_std: c.noise_std,
+    }
+}
+
+/// Attitude of yaw `deg` about world z.
+pub fn yaw_attitude(deg: f64) -> Quat {
+    Quat::from_axis_angle(&Vec3::z_axis(), deg.to_radians())
+}
