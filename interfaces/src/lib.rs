@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod math;
 pub mod msgs;
+pub mod roles;
 pub mod scenario;
 pub mod schedule;
 pub mod schema;

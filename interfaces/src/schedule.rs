@@ -80,3 +80,68 @@ mod tests {
         assert!(Schedule::due(10, 70) && !Schedule::due(33, 70));
     }
 }
+
+/// Inputs of a periodic role, kept in arrival (= frame) order, so that the step of
+/// frame k always uses the input of the last due frame ≤ k — whatever else has already
+/// arrived — and a re-run is bit-for-bit the same.
+#[derive(Debug, Clone)]
+pub struct InputQueue<T> {
+    items: std::collections::VecDeque<(u64, T)>,
+}
+
+impl<T: Clone> Default for InputQueue<T> {
+    fn default() -> Self {
+        Self {
+            items: std::collections::VecDeque::new(),
+        }
+    }
+}
+
+impl<T: Clone> InputQueue<T> {
+    /// Adds the input of `frame` (frames arrive in order).
+    pub fn push(&mut self, frame: u64, item: T) {
+        self.items.push_back((frame, item));
+    }
+
+    /// The input of frame `last_due(period, k)` if it has arrived; older inputs are
+    /// dropped. `None` means: not yet — wait.
+    pub fn for_frame(&mut self, period: u64, k: u64) -> Option<T> {
+        let need = Schedule::last_due(period, k);
+        while self.items.len() > 1 && self.items[1].0 <= need {
+            self.items.pop_front();
+        }
+        match self.items.front() {
+            Some((f, item)) if *f == need => Some(item.clone()),
+            _ => None,
+        }
+    }
+
+    /// The latest input with frame ≤ `k`, if any (older ones are dropped).
+    pub fn latest_until(&mut self, k: u64) -> Option<T> {
+        while self.items.len() > 1 && self.items[1].0 <= k {
+            self.items.pop_front();
+        }
+        match self.items.front() {
+            Some((f, item)) if *f <= k => Some(item.clone()),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod queue_tests {
+    use super::*;
+
+    #[test]
+    fn picks_the_last_due_input_even_if_newer_ones_arrived() {
+        let mut q = InputQueue::default();
+        q.push(0, "p0");
+        q.push(33, "p33");
+        assert_eq!(q.for_frame(33, 30), Some("p0"));
+        assert_eq!(q.for_frame(33, 40), Some("p33"));
+        assert_eq!(q.for_frame(33, 70), None, "p66 has not arrived");
+        q.push(66, "p66");
+        assert_eq!(q.for_frame(33, 70), Some("p66"));
+        assert_eq!(q.latest_until(80), Some("p66"));
+    }
+}

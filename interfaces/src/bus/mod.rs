@@ -5,12 +5,14 @@
 
 mod cloud;
 mod error;
+mod process;
 mod publisher;
 mod subscriber;
 mod waiter;
 
 pub use cloud::{CloudPublisher, CloudSubscriber};
 pub use error::BusError;
+pub use process::{ArgsError, ProcessArgs, ProcessContext, StartError};
 pub use publisher::Publisher;
 pub use subscriber::Subscriber;
 pub use waiter::{waitset, WaitOutcome, Waiter};

@@ -46,6 +46,16 @@ where
         }
     }
 
+    /// The next message with the unique id of the publisher that sent it (sequence
+    /// numbers count per publisher).
+    pub fn receive_with_origin(&self) -> Result<Option<(T, u128)>, BusError> {
+        match self.inner.receive() {
+            Ok(Some(sample)) => Ok(Some((*sample.payload(), sample.origin().value()))),
+            Ok(None) => Ok(None),
+            Err(e) => Err(BusError::port("receive", &self.name, format!("{e:?}"))),
+        }
+    }
+
     /// Every pending message, in order.
     pub fn drain(&self, mut f: impl FnMut(T)) -> Result<usize, BusError> {
         let mut n = 0;

@@ -56,6 +56,16 @@ impl<'a> Waiter<'a> {
     /// requested. Pending notifications of every listener are consumed, so the next
     /// wait blocks again until something new arrives.
     pub fn wait(&self, timeout: Duration) -> Result<WaitOutcome, BusError> {
+        self.wait_with(timeout, |_, _| {})
+    }
+
+    /// Like [`wait`](Self::wait), and calls `on_event(listener_index, event_id)` for
+    /// every consumed notification (e.g. which role announced readiness).
+    pub fn wait_with(
+        &self,
+        timeout: Duration,
+        mut on_event: impl FnMut(usize, usize),
+    ) -> Result<WaitOutcome, BusError> {
         let mut notified = false;
         let result = self
             .waitset
@@ -67,8 +77,8 @@ impl<'a> Waiter<'a> {
                 timeout,
             )
             .map_err(|e| BusError::port("wait", "", format!("{e:?}")))?;
-        for l in &self.listeners {
-            l.try_wait(|_| {})
+        for (i, l) in self.listeners.iter().enumerate() {
+            l.try_wait(|a| on_event(i, a.id.as_value()))
                 .map_err(|e| BusError::port("consume notification", "", format!("{e:?}")))?;
         }
         Ok(match result {

@@ -115,7 +115,6 @@ pub struct WorldConfig {
 /// One obstacle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
-#[non_exhaustive]
 pub enum ObstacleConfig {
     Sphere {
         /// Centre, world ENU [m].
@@ -151,7 +150,6 @@ pub enum ObstacleConfig {
 /// Vehicle model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-#[non_exhaustive]
 pub enum VehicleModel {
     /// Rigid-body quadrotor with rotors and an attitude flight controller (thesis ch5).
     Quadrotor,
@@ -160,9 +158,9 @@ pub enum VehicleModel {
 /// Quadrotor parameter preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-#[non_exhaustive]
 pub enum Preset {
     /// ~1 kg research quadrotor.
+    #[serde(rename = "research_1kg")]
     Research1kg,
     /// Crazyflie 2.x micro quadrotor.
     Crazyflie,
@@ -266,7 +264,6 @@ impl Default for CameraConfig {
 /// Navigation strategy.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-#[non_exhaustive]
 pub enum StrategyConfig {
     /// Thesis ch5: reactive trajectory generation (pure pursuit + obstacle avoidance
     /// with a plane of avoidance, rules R1/R2).
@@ -321,7 +318,6 @@ fn default_c_tol() -> f64 {
 /// Tracking controller.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-#[non_exhaustive]
 pub enum ControlConfig {
     /// Sliding-mode + differential-flatness controller (thesis ch5/ch7).
     SmcFlatness(SmcFlatnessConfig),

@@ -2,7 +2,9 @@
 
 use aviary_interfaces::msgs::{CloudHeader, Point};
 use aviary_interfaces::schema::{ros2_dependency_text, Schema};
-use aviary_interfaces::zero_copy::{as_bytes, from_bytes, slice_as_bytes, PlainOldDataWithoutPadding};
+use aviary_interfaces::zero_copy::{
+    as_bytes, from_bytes, slice_as_bytes, PlainOldDataWithoutPadding,
+};
 
 /// Plain CDR, little endian, options 0.
 pub const CDR_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
@@ -86,7 +88,18 @@ mod tests {
             height: 1,
             ..Default::default()
         };
-        let pts = [Point { x: 1.0, y: 2.0, z: 3.0 }, Point { x: 4.0, y: 5.0, z: 6.0 }];
+        let pts = [
+            Point {
+                x: 1.0,
+                y: 2.0,
+                z: 3.0,
+            },
+            Point {
+                x: 4.0,
+                y: 5.0,
+                z: 6.0,
+            },
+        ];
         let mut buf = Vec::new();
         encode_cloud_cdr(&h, &pts, &mut buf);
         let off = 4 + size_of::<CloudHeader>();

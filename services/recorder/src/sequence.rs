@@ -11,16 +11,24 @@ pub struct SequenceGap {
     pub got: u64,
 }
 
-/// Checks that every channel's sequence numbers run 0, 1, 2, … without gaps.
+/// Checks that the sequence numbers of every (channel, publisher) run 0, 1, 2, …
+/// without gaps.
 #[derive(Debug, Default)]
 pub struct SequenceTracker {
-    next: HashMap<String, u64>,
+    next: HashMap<(u16, u128), u64>,
 }
 
 impl SequenceTracker {
-    /// Records `seq` on `channel`; an error if it is not the next expected one.
-    pub fn observe(&mut self, channel: &str, seq: u64) -> Result<(), SequenceGap> {
-        let next = self.next.entry(channel.to_string()).or_insert(0);
+    /// Records `seq` from `publisher` on channel `id` (named `channel`); an error if it
+    /// is not the next expected one.
+    pub fn observe(
+        &mut self,
+        id: u16,
+        channel: &str,
+        publisher: u128,
+        seq: u64,
+    ) -> Result<(), SequenceGap> {
+        let next = self.next.entry((id, publisher)).or_insert(0);
         if seq != *next {
             let gap = SequenceGap {
                 channel: channel.to_string(),
@@ -34,9 +42,13 @@ impl SequenceTracker {
         Ok(())
     }
 
-    /// Messages seen on `channel`.
-    pub fn count(&self, channel: &str) -> u64 {
-        self.next.get(channel).copied().unwrap_or(0)
+    /// Messages seen on channel `id` from all its publishers.
+    pub fn count(&self, id: u16) -> u64 {
+        self.next
+            .iter()
+            .filter(|((c, _), _)| *c == id)
+            .map(|(_, n)| n)
+            .sum()
     }
 }
 
@@ -48,12 +60,16 @@ mod tests {
     fn contiguous_passes_and_gap_is_reported() {
         let mut t = SequenceTracker::default();
         for s in 0..5 {
-            t.observe("/v0/state", s).expect("contiguous");
+            t.observe(1, "/v0/state", 7, s).expect("contiguous");
         }
-        t.observe("/clock", 0).expect("independent channels");
-        let gap = t.observe("/v0/state", 7).expect_err("gap");
+        t.observe(2, "/clock", 7, 0).expect("independent channels");
+        t.observe(3, "/v0/events", 8, 0).expect("first publisher");
+        t.observe(3, "/v0/events", 9, 0)
+            .expect("second publisher counts on its own");
+        let gap = t.observe(1, "/v0/state", 7, 7).expect_err("gap");
         assert_eq!((gap.expected, gap.got), (5, 7));
         assert!(gap.to_string().contains("2 message(s) lost"));
-        assert_eq!(t.count("/v0/state"), 8);
+        assert_eq!(t.count(1), 8);
+        assert_eq!(t.count(3), 2);
     }
 }

@@ -18,7 +18,10 @@ pub enum RecorderError {
         source: std::io::Error,
     },
     #[error("MCAP write to {path}: {source}")]
-    Mcap { path: PathBuf, source: mcap::McapError },
+    Mcap {
+        path: PathBuf,
+        source: mcap::McapError,
+    },
     #[error("unknown channel `{0}`")]
     UnknownChannel(String),
 }

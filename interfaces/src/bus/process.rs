@@ -1,0 +1,108 @@
+//! What every role process does the same way: read its arguments, open the bus,
+//! announce readiness.
+
+use std::path::PathBuf;
+
+use iceoryx2::prelude::*;
+
+use super::{Bus, BusError};
+use crate::roles::Role;
+use crate::scenario::Scenario;
+use crate::topics::{RunName, Topics};
+
+/// Arguments the supervisor passes to every role process:
+/// `--run NAME --scenario PATH [--output PATH]`.
+#[derive(Debug, Clone)]
+pub struct ProcessArgs {
+    pub run: RunName,
+    pub scenario_path: PathBuf,
+    /// `--output PATH` (the recorder's file).
+    pub output: Option<PathBuf>,
+}
+
+/// Bad command line of a role process.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("{0}\nusage: <role> --run NAME --scenario PATH [--output PATH]")]
+pub struct ArgsError(String);
+
+impl ProcessArgs {
+    /// Parses `std::env::args()`.
+    pub fn from_env() -> Result<Self, ArgsError> {
+        Self::parse(std::env::args().skip(1))
+    }
+
+    pub fn parse(args: impl IntoIterator<Item = String>) -> Result<Self, ArgsError> {
+        let mut run = None;
+        let mut scenario = None;
+        let mut output = None;
+        let mut it = args.into_iter();
+        while let Some(a) = it.next() {
+            let mut value = || {
+                it.next()
+                    .ok_or_else(|| ArgsError(format!("{a} needs a value")))
+            };
+            match a.as_str() {
+                "--run" => {
+                    run = Some(RunName::new(&value()?).map_err(|e| ArgsError(e.to_string()))?)
+                }
+                "--scenario" => scenario = Some(PathBuf::from(value()?)),
+                "--output" => output = Some(PathBuf::from(value()?)),
+                other => return Err(ArgsError(format!("unknown argument `{other}`"))),
+            }
+        }
+        Ok(ProcessArgs {
+            run: run.ok_or_else(|| ArgsError("missing --run".into()))?,
+            scenario_path: scenario.ok_or_else(|| ArgsError("missing --scenario".into()))?,
+            output,
+        })
+    }
+}
+
+/// A role process's context: scenario, topics, bus.
+pub struct ProcessContext {
+    pub args: ProcessArgs,
+    pub scenario: Scenario,
+    pub topics: Topics,
+    pub bus: Bus,
+    pub role: Role,
+}
+
+/// Startup failure of a role process.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StartError {
+    #[error(transparent)]
+    Args(#[from] ArgsError),
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    #[error(transparent)]
+    Bus(#[from] BusError),
+}
+
+impl ProcessContext {
+    /// Reads the arguments and the scenario, opens the bus as `role`.
+    pub fn start(role: Role) -> Result<Self, StartError> {
+        let args = ProcessArgs::from_env()?;
+        let scenario = Scenario::from_file(&args.scenario_path)?;
+        let topics = Topics::new(&args.run, &scenario);
+        let bus = Bus::open(&args.run, role.name())?;
+        Ok(ProcessContext {
+            args,
+            scenario,
+            topics,
+            bus,
+            role,
+        })
+    }
+
+    /// Tells the supervisor this process has created all its ports (call after every
+    /// subscriber and listener exists).
+    pub fn notify_ready(&self) -> Result<(), BusError> {
+        let name = self.topics.ready_event();
+        let notifier = self.bus.notifier(&name)?;
+        notifier
+            .notify_with_custom_event_id(EventId::new(self.role.id()))
+            .map_err(|e| BusError::port("notify", &name, format!("{e:?}")))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,115 @@
+//! The sensing process: for every cloud of every vehicle, the nearest obstacle (d, ḋ,
+//! nearest point) and the safe direction i_T, published as `Perception` stamped with
+//! the cloud's frame. Blocks on the clouds' events; exits on the final clock.
+
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use aviary_interfaces::bus::{waitset, ProcessContext, WaitOutcome, Waiter};
+use aviary_interfaces::math::Vec3;
+use aviary_interfaces::msgs::{Header, Perception, State};
+use aviary_interfaces::roles::Role;
+use aviary_interfaces::schedule::InputQueue;
+use aviary_sensing::{perceive, CloudInput, SensingParams, SensingState};
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("aviary-sensing: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<()> {
+    let ctx = ProcessContext::start(Role::Sensing).context("sensing start-up")?;
+    let t = &ctx.topics;
+    let n = t.vehicles();
+    let clock = ctx.bus.subscriber(&t.clock())?;
+    let clouds = (0..n)
+        .map(|v| ctx.bus.cloud_subscriber(&t.cloud(v)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let states = (0..n)
+        .map(|v| ctx.bus.subscriber(&t.state(v)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut out = (0..n)
+        .map(|v| ctx.bus.publisher(&t.perception(v)))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut params = Vec::new();
+    for v in &ctx.scenario.vehicles {
+        let mut p = SensingParams::default();
+        p.max_range = p.max_range.min(v.camera.range_max);
+        p.safe_direction.override_direction = v.i_t.map(Vec3::from);
+        p.validate()
+            .with_context(|| format!("sensing parameters of vehicle `{}`", v.name))?;
+        params.push(p);
+    }
+    let goals: Vec<Vec3> = ctx
+        .scenario
+        .vehicles
+        .iter()
+        .map(|v| Vec3::from(v.goal))
+        .collect();
+    let mut state: Vec<SensingState> = (0..n).map(|_| SensingState::default()).collect();
+    let mut latest: Vec<InputQueue<State>> = (0..n).map(|_| InputQueue::default()).collect();
+
+    let ws = waitset()?;
+    let mut listeners = vec![clock.listener()];
+    listeners.extend(clouds.iter().map(|c| c.listener()));
+    let waiter = Waiter::new(&ws, listeners)?;
+    ctx.notify_ready()?;
+
+    let mut points: Vec<[f32; 3]> = Vec::new();
+    loop {
+        match waiter.wait(Duration::from_secs(3600))? {
+            WaitOutcome::Terminate => return Ok(()),
+            WaitOutcome::TimedOut | WaitOutcome::Notified => {}
+        }
+        let mut final_seen = false;
+        clock.drain(|c| final_seen |= c.is_final())?;
+        for v in 0..n as usize {
+            // States before clouds: the state of a cloud's frame was sent before it.
+            states[v].drain(|s| latest[v].push(s.header.frame, s))?;
+            loop {
+                let mut header = None;
+                let got = clouds[v].receive_with(|h, pts| {
+                    points.clear();
+                    points.extend(pts.iter().map(|p| [p.x, p.y, p.z]));
+                    header = Some(*h);
+                })?;
+                let Some(h) = header.filter(|_| got) else {
+                    break;
+                };
+                let frame = h.header.frame;
+                let vehicle_state = latest[v].latest_until(frame);
+                let (position, velocity) = match &vehicle_state {
+                    Some(s) => (s.position(), s.velocity()),
+                    None => (Vec3::from(h.sensor_position), Vec3::zeros()),
+                };
+                let p = perceive(
+                    &mut state[v],
+                    &params[v],
+                    &CloudInput {
+                        points: &points,
+                        sensor_pose: h.sensor_pose(),
+                        vehicle_position: position,
+                        vehicle_velocity: velocity,
+                        goal: goals[v],
+                        stamp: h.header.stamp_ns as f64 * 1e-9,
+                    },
+                );
+                out[v].publish(Perception {
+                    header: Header::new(v as u32, frame, h.header.stamp_ns, 0),
+                    distance: p.d,
+                    distance_rate: p.d_dot,
+                    nearest_point: p.nearest_point.into(),
+                    safe_direction: p.safe_direction.into(),
+                    cloud_points: p.cloud_points as u32,
+                    obstacle_seen: u32::from(p.obstacle_seen),
+                })?;
+            }
+        }
+        if final_seen {
+            return Ok(());
+        }
+    }
+}
