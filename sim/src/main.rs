@@ -196,7 +196,7 @@ fn run() -> Result<()> {
                 dt_ns: schedule.dt_ns,
                 final_frame: frame,
                 flags: CLOCK_FINAL,
-                _pad: 0,
+                pad: 0,
             })?;
             // The recorder acknowledges a complete file with frame u64::MAX.
             wait_until(
@@ -237,7 +237,7 @@ fn run() -> Result<()> {
                 dt_ns: schedule.dt_ns,
                 final_frame,
                 flags: 0,
-                _pad: 0,
+                pad: 0,
             })?;
             published_clocks.push_back(frame);
             if Schedule::due(schedule.state_period, frame) {

@@ -182,7 +182,7 @@ impl SimVehicle {
             rotor_speeds: s.rotor_speeds,
             clearance: self.clearance,
             status,
-            _pad: 0,
+            pad: 0,
         }
     }
 }

@@ -18,7 +18,7 @@ crate::message! {
         [""] pub final_frame: u64,
         /// Bit set: `CLOCK_FINAL`.
         [""] pub flags: u32,
-        [""] pub _pad: u32,
+        [""] pub pad: u32,
     }
 }
 crate::impl_stamped!(Clock);

@@ -26,7 +26,7 @@ crate::message! {
         ["rad/s"] pub yaw_rate: f64,
         /// Navigation mode (`MODE_PURE_PURSUIT`, `MODE_OBSTACLE_AVOIDANCE`).
         [""] pub mode: u32,
-        [""] pub _pad: u32,
+        [""] pub pad: u32,
     }
 }
 crate::impl_stamped!(TrajectoryReference);

@@ -31,7 +31,7 @@ crate::message! {
         ["m"] pub clearance: f64,
         /// Status bits: `STATUS_COLLIDING`, `STATUS_GOAL_REACHED`.
         [""] pub status: u32,
-        [""] pub _pad: u32,
+        [""] pub pad: u32,
     }
 }
 crate::impl_stamped!(State);

@@ -139,7 +139,7 @@ fn run() -> Result<()> {
                     yaw: out.yaw,
                     yaw_rate: 0.0,
                     mode: mode_code(out.mode),
-                    _pad: 0,
+                    pad: 0,
                 })?;
                 if let Some(sw) = out.switch {
                     let text = format!(

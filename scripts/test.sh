@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Aviary's test command (the README's second set-up command; .ci/run calls it):
+#  1. builds every binary of the workspace (the end-to-end tests launch them),
+#  2. runs every test: unit and property tests of the laws, closed-loop tests, and the
+#     end-to-end tests that start the real process group and read its MCAP back,
+#  3. records the default scenario and decodes it with the official Python MCAP
+#     readers (mcap + mcap-ros2-support, what Foxglove's ROS 2 decoding follows).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo build --release --workspace --bins
+cargo test --release --workspace
+
+venv=target/py-venv
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+fi
+"$venv/bin/pip" install --quiet --disable-pip-version-check "mcap==1.6.0" "mcap-ros2-support==0.6.0"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+./target/release/aviary run --run "pycheck-$$" --record "$work/default.mcap"
+"$venv/bin/python" scripts/check_mcap.py "$work/default.mcap"
