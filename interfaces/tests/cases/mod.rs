@@ -1,0 +1,4 @@
+#[cfg(feature = "bus")]
+mod bus;
+mod scenario;
+mod schema;
