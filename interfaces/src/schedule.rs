@@ -41,7 +41,7 @@ impl Schedule {
 
     /// Whether a role of `period` frames is due at `frame`.
     pub fn due(period: u64, frame: u64) -> bool {
-        frame % period.max(1) == 0
+        frame.is_multiple_of(period.max(1))
     }
 
     /// The latest frame ≤ `frame` at which a role of `period` was due.

@@ -2,15 +2,23 @@
 
 use std::time::Duration;
 
-use aviary_interfaces::bus::{remove_run_resources, run_shm_files, waitset, Bus, BusError, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{
+    remove_run_resources, run_shm_files, waitset, Bus, BusError, WaitOutcome, Waiter,
+};
 use aviary_interfaces::msgs::{AttitudeThrust, Header, State};
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::{RunName, Topics};
 
 fn topics(run: &RunName) -> Topics {
-    let text = std::fs::read_to_string(format!("{}/../sim/scenarios/two_vehicles.toml", env!("CARGO_MANIFEST_DIR")))
-        .expect("scenario");
-    Topics::new(run, &Scenario::from_toml_str(&text, "two_vehicles").expect("valid"))
+    let text = std::fs::read_to_string(format!(
+        "{}/../sim/scenarios/two_vehicles.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("scenario");
+    Topics::new(
+        run,
+        &Scenario::from_toml_str(&text, "two_vehicles").expect("valid"),
+    )
 }
 
 #[test]
@@ -25,14 +33,24 @@ fn publish_wakes_the_subscriber_and_numbers_messages() {
         let waiter = Waiter::new(&ws, vec![sub.listener()]).expect("waiter");
         for frame in [0u64, 10, 20] {
             publisher
-                .publish(State { header: Header::new(1, frame, frame * 1_000_000, 0), ..Default::default() })
+                .publish(State {
+                    header: Header::new(1, frame, frame * 1_000_000, 0),
+                    ..Default::default()
+                })
                 .expect("publish");
         }
-        assert_eq!(waiter.wait(Duration::from_secs(5)).expect("wait"), WaitOutcome::Notified);
+        assert_eq!(
+            waiter.wait(Duration::from_secs(5)).expect("wait"),
+            WaitOutcome::Notified
+        );
         let mut got = Vec::new();
-        sub.drain(|s| got.push((s.header.frame, s.header.seq))).expect("drain");
+        sub.drain(|s| got.push((s.header.frame, s.header.seq)))
+            .expect("drain");
         assert_eq!(got, vec![(0, 0), (10, 1), (20, 2)]);
-        assert_eq!(waiter.wait(Duration::from_millis(50)).expect("wait"), WaitOutcome::TimedOut);
+        assert_eq!(
+            waiter.wait(Duration::from_millis(50)).expect("wait"),
+            WaitOutcome::TimedOut
+        );
     }
     remove_run_resources(&run);
     assert!(run_shm_files(&run).is_empty());
@@ -49,14 +67,18 @@ fn a_command_topic_admits_exactly_one_publisher() {
         match intruder.publisher(&t.command(0)) {
             Err(e @ BusError::PublisherSlotTaken { .. }) => {
                 let msg = e.to_string();
-                assert!(msg.contains("v0/command") && msg.contains("admits 1 publisher"), "{msg}");
+                assert!(
+                    msg.contains("v0/command") && msg.contains("admits 1 publisher"),
+                    "{msg}"
+                );
             }
             Err(e) => panic!("wrong error: {e}"),
             Ok(_) => panic!("a second publisher on a command topic was accepted"),
         }
         // Other vehicles' command topics are separate slots.
-        let _other: aviary_interfaces::bus::Publisher<AttitudeThrust> =
-            intruder.publisher(&t.command(1)).expect("vehicle 1 slot is free");
+        let _other: aviary_interfaces::bus::Publisher<AttitudeThrust> = intruder
+            .publisher(&t.command(1))
+            .expect("vehicle 1 slot is free");
     }
     remove_run_resources(&run);
     assert!(run_shm_files(&run).is_empty());

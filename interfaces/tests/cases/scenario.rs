@@ -3,7 +3,10 @@
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
 
 fn shipped(name: &str) -> String {
-    let path = format!("{}/../sim/scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../sim/scenarios/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
@@ -12,12 +15,23 @@ fn error_of(text: &str) -> ScenarioError {
 }
 
 fn line_of(text: &str, needle: &str) -> usize {
-    text.lines().position(|l| l.contains(needle)).expect("needle present") + 1
+    text.lines()
+        .position(|l| l.contains(needle))
+        .expect("needle present")
+        + 1
 }
 
 #[test]
 fn shipped_scenarios_are_valid() {
-    for name in ["default", "ch5_case1", "ch5_case2", "ch5_case3", "ch5_case4", "ch5_no_avoidance", "two_vehicles"] {
+    for name in [
+        "default",
+        "ch5_case1",
+        "ch5_case2",
+        "ch5_case3",
+        "ch5_case4",
+        "ch5_no_avoidance",
+        "two_vehicles",
+    ] {
         let s = Scenario::from_toml_str(&shipped(name), name).unwrap_or_else(|e| panic!("{e}"));
         assert!(!s.vehicles.is_empty());
     }
@@ -27,11 +41,31 @@ fn shipped_scenarios_are_valid() {
 fn semantic_errors_name_field_and_line() {
     let base = shipped("ch5_case1");
     let cases = [
-        ("control_hz = 100.0", "control_hz = 0.0", "rates.control_hz", "must be positive"),
-        ("radius = 0.5", "radius = nan", "world.obstacles[0].radius", "finite"),
-        ("goal = [0.0, 8.0, 2.0]", "goal = [0.0, 4.0, 2.0]", "vehicles[0].goal", "inside obstacle"),
+        (
+            "control_hz = 100.0",
+            "control_hz = 0.0",
+            "rates.control_hz",
+            "must be positive",
+        ),
+        (
+            "radius = 0.5",
+            "radius = nan",
+            "world.obstacles[0].radius",
+            "finite",
+        ),
+        (
+            "goal = [0.0, 8.0, 2.0]",
+            "goal = [0.0, 4.0, 2.0]",
+            "vehicles[0].goal",
+            "inside obstacle",
+        ),
         ("C = 0.75", "C = 0.4", "strategy.C", "must exceed d0"),
-        ("rate_hz = 30.0", "rate_hz = -30.0", "vehicles[0].camera.rate_hz", "positive"),
+        (
+            "rate_hz = 30.0",
+            "rate_hz = -30.0",
+            "vehicles[0].camera.rate_hz",
+            "positive",
+        ),
     ];
     for (from, to, field, why) in cases {
         let text = base.replacen(from, to, 1);
@@ -39,7 +73,10 @@ fn semantic_errors_name_field_and_line() {
         let msg = e.to_string();
         let line = line_of(&text, to);
         assert!(msg.contains(&format!("`{field}`")), "{msg}");
-        assert!(msg.contains(&format!("t.toml:{line}:")), "line {line}: {msg}");
+        assert!(
+            msg.contains(&format!("t.toml:{line}:")),
+            "line {line}: {msg}"
+        );
         assert!(msg.contains(why), "{msg}");
     }
 }
@@ -48,14 +85,25 @@ fn semantic_errors_name_field_and_line() {
 fn syntax_errors_name_the_line() {
     let base = shipped("ch5_case1");
     for (from, to, what) in [
-        ("physics_hz = 1000.0", "physics_hz = \"fast\"", "invalid type"),
-        ("duration_s = 45.0", "duration_s = 45.0\nfoo = 1", "unknown field `foo`"),
+        (
+            "physics_hz = 1000.0",
+            "physics_hz = \"fast\"",
+            "invalid type",
+        ),
+        (
+            "duration_s = 45.0",
+            "duration_s = 45.0\nfoo = 1",
+            "unknown field `foo`",
+        ),
     ] {
         let text = base.replacen(from, to, 1);
         let msg = error_of(&text).to_string();
         assert!(msg.contains(what), "{msg}");
         let needle = to.lines().last().unwrap_or(to);
-        assert!(msg.contains(&format!("t.toml:{}", line_of(&text, needle))), "{msg}");
+        assert!(
+            msg.contains(&format!("t.toml:{}", line_of(&text, needle))),
+            "{msg}"
+        );
     }
     let missing = base.split("[success]").next().unwrap_or("").to_string();
     let msg = error_of(&missing).to_string();

@@ -8,11 +8,23 @@ fn field_offsets_and_sizes_tile_the_struct_without_gaps() {
     for s in all_schemas() {
         let mut end = 0;
         for f in &s.fields {
-            assert_eq!(f.offset, end, "{}: field {} starts at {}, previous ended at {end}", s.type_name, f.name, f.offset);
+            assert_eq!(
+                f.offset, end,
+                "{}: field {} starts at {}, previous ended at {end}",
+                s.type_name, f.name, f.offset
+            );
             end = f.offset + f.size;
         }
-        assert_eq!(end, s.size, "{}: fields end at {end}, size is {}", s.type_name, s.size);
-        assert!(s.type_name.starts_with("aviary::"), "explicit type name: {}", s.type_name);
+        assert_eq!(
+            end, s.size,
+            "{}: fields end at {end}, size is {}",
+            s.type_name, s.size
+        );
+        assert!(
+            s.type_name.starts_with("aviary::"),
+            "explicit type name: {}",
+            s.type_name
+        );
     }
 }
 
@@ -37,16 +49,30 @@ fn layout_hash_changes_with_the_layout() {
     moved.fields[2].offset += 8;
     assert_ne!(state.layout_hash(), renamed.layout_hash());
     assert_ne!(state.layout_hash(), moved.layout_hash());
-    assert_eq!(state.layout_hash(), State::schema().layout_hash(), "deterministic");
+    assert_eq!(
+        state.layout_hash(),
+        State::schema().layout_hash(),
+        "deterministic"
+    );
     // Distinct types have distinct hashes.
-    let hashes: std::collections::BTreeSet<u64> = all_schemas().iter().map(|s| s.layout_hash()).collect();
+    let hashes: std::collections::BTreeSet<u64> =
+        all_schemas().iter().map(|s| s.layout_hash()).collect();
     assert_eq!(hashes.len(), all_schemas().len());
 }
 
 #[test]
 fn ros2msg_text_lists_fields_and_nested_definitions() {
     let text = ros2msg_text(AttitudeThrust::schema());
-    assert!(text.starts_with("aviary_msgs/Header header\nfloat64 thrust  # [N]\nfloat64[4] attitude\n"), "{text}");
-    assert!(text.contains("\nMSG: aviary_msgs/Header\nuint64 stamp_ns  # [ns]\n"), "{text}");
-    assert_eq!(CloudHeader::schema().ros2_schema_name(), "aviary_msgs/msg/CloudHeader");
+    assert!(
+        text.starts_with("aviary_msgs/Header header\nfloat64 thrust  # [N]\nfloat64[4] attitude\n"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nMSG: aviary_msgs/Header\nuint64 stamp_ns  # [ns]\n"),
+        "{text}"
+    );
+    assert_eq!(
+        CloudHeader::schema().ros2_schema_name(),
+        "aviary_msgs/msg/CloudHeader"
+    );
 }
