@@ -127,6 +127,26 @@ fn run() -> Result<()> {
         + (sc.sim.settle_s * sc.sim.physics_hz).round() as u64;
     let goal_tol = sc.success.goal_tolerance;
 
+    // Contacts and clearance of the start poses (the frame-0 states report them).
+    for i in 0..n {
+        if vehicles[i].update_contact(&world) {
+            let v = &vehicles[i];
+            let text = format!(
+                "{} starts in contact (clearance {:.3} m)",
+                v.name, v.clearance
+            );
+            events[i].publish(event(
+                v.index,
+                0,
+                0,
+                event_kind::COLLISION,
+                v.clearance,
+                "sim",
+                &text,
+            ))?;
+        }
+    }
+
     let wall0 = Instant::now();
     let (mut physics_ns, mut camera_ns, mut publish_ns, mut wait_ns) = (0u128, 0u128, 0u128, 0u128);
     let mut sync_samples: Vec<u64> = Vec::new();
@@ -285,7 +305,6 @@ fn run() -> Result<()> {
             None
         };
         let control_frame = Schedule::due(schedule.control_period, frame);
-        let t_sync = Instant::now();
         if control_frame || need_rec.is_some() {
             wait_until(
                 &waiter,
@@ -301,7 +320,8 @@ fn run() -> Result<()> {
             )?;
         }
         if control_frame {
-            sync_samples.push(t_sync.elapsed().as_nanos() as u64);
+            // From before the state went out to every command back.
+            sync_samples.push(t_pub.elapsed().as_nanos() as u64);
         }
 
         // 3. Apply commands (validated; a bad one is a fault event, the old setpoint stays).

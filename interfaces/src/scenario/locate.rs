@@ -9,6 +9,21 @@ pub fn line_of(text: &str, pos: usize) -> usize {
         + 1
 }
 
+/// The key of a `key = value` line whose value starts at byte `pos` (for errors that
+/// point at a value, like a wrong type).
+pub fn key_at(text: &str, pos: usize) -> Option<String> {
+    let pos = pos.min(text.len());
+    let start = text[..pos].rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let before = &text[start..pos];
+    let key = before.split('=').next()?.trim();
+    let valid = before.contains('=')
+        && !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.' | '"'));
+    valid.then(|| key.trim_matches('"').to_string())
+}
+
 /// One step of a key path: a table key or an array index.
 #[derive(Debug, Clone)]
 pub enum Key {

@@ -17,10 +17,16 @@ use std::path::Path;
 impl Scenario {
     /// Parses and validates a scenario; errors name the field and its line.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
-            origin: origin.to_string(),
-            line: e.span().map(|s| locate::line_of(text, s.start)),
-            message: e.message().to_string(),
+        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+            let key = e.span().and_then(|s| locate::key_at(text, s.start));
+            ScenarioError::Parse {
+                origin: origin.to_string(),
+                line: e.span().map(|s| locate::line_of(text, s.start)),
+                message: match key {
+                    Some(k) => format!("field `{k}`: {}", e.message()),
+                    None => e.message().to_string(),
+                },
+            }
         })?;
         validate::validate(&scenario, text, origin)?;
         Ok(scenario)

@@ -154,8 +154,11 @@ fn run() -> Result<()> {
     let mut finished = false;
     let result: Result<()> = (|| {
         loop {
+            // On SIGTERM/SIGINT: one last drain (e.g. the fault event that ended the
+            // run), then close the file.
+            let mut terminating = false;
             match waiter.wait(idle_timeout)? {
-                WaitOutcome::Terminate => return Ok(()),
+                WaitOutcome::Terminate => terminating = true,
                 WaitOutcome::TimedOut => {
                     bail!(
                         "no clock for {:.0} s: is the sim alive?",
@@ -210,6 +213,9 @@ fn run() -> Result<()> {
             if last_flush.elapsed() >= Duration::from_secs(1) {
                 sink.mcap.flush()?;
                 last_flush = Instant::now();
+            }
+            if terminating {
+                return Ok(());
             }
             if let Some(h) = latest {
                 if final_frame {

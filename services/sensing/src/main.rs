@@ -67,9 +67,11 @@ fn run() -> Result<()> {
         let mut final_seen = false;
         clock.drain(|c| final_seen |= c.is_final())?;
         for v in 0..n as usize {
-            // States before clouds: the state of a cloud's frame was sent before it.
-            states[v].drain(|s| latest[v].push(s.header.frame, s))?;
             loop {
+                // States before each cloud: every state up to a cloud's frame was sent
+                // before that cloud, so draining right before receiving the cloud has
+                // them all — even when more clouds arrived while one was processed.
+                states[v].drain(|s| latest[v].push(s.header.frame, s))?;
                 let mut header = None;
                 let got = clouds[v].receive_with(|h, pts| {
                     points.clear();

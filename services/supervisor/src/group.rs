@@ -48,6 +48,7 @@ pub fn exit_event_name(run: &RunName) -> String {
 /// The running group.
 pub struct Group {
     pub members: Vec<Member>,
+    watchers: Vec<std::thread::JoinHandle<()>>,
     exits: mpsc::Receiver<(usize, ExitStatus)>,
     run: RunName,
 }
@@ -80,6 +81,7 @@ impl Group {
         let dir = binary_dir();
         let (tx, rx) = mpsc::channel();
         let mut members = Vec::new();
+        let mut watchers = Vec::new();
         for (index, role) in roles.iter().enumerate() {
             let exe = dir.join(role.binary());
             if !exe.is_file() {
@@ -119,16 +121,18 @@ impl Group {
             });
             let tx = tx.clone();
             let run = run.clone();
-            std::thread::Builder::new()
+            let handle = std::thread::Builder::new()
                 .name(format!("watch-{role}"))
                 .spawn(move || watch(child, index, run, tx))
                 .map_err(|e| SpawnError {
                     role: *role,
                     message: format!("watcher thread: {e}"),
                 })?;
+            watchers.push(handle);
         }
         Ok(Group {
             members,
+            watchers,
             exits: rx,
             run: run.clone(),
         })
@@ -198,18 +202,32 @@ impl Group {
     pub fn run(&self) -> &RunName {
         &self.run
     }
+
+    /// Joins the watcher threads (after every member exited), so their bus nodes are
+    /// gone before the run's resources are removed.
+    pub fn join_watchers(&mut self) {
+        for h in self.watchers.drain(..) {
+            let _ = h.join();
+        }
+    }
 }
 
 fn watch(mut child: Child, index: usize, run: RunName, tx: mpsc::Sender<(usize, ExitStatus)>) {
+    // The notifier exists before the child can exit; the thread (and its node) ends
+    // right after notifying, and the supervisor joins it before cleaning up.
+    let bus = Bus::open(&run, &format!("watch-{index}")).ok();
+    let notifier = bus
+        .as_ref()
+        .and_then(|b| b.notifier(&exit_event_name(&run)).ok());
     let status = match child.wait() {
         Ok(s) => s,
         Err(_) => ExitStatus::from_raw(1 << 8),
     };
     let _ = tx.send((index, status));
     // Wake the supervisor's WaitSet (the channel above carries the data).
-    if let Ok(bus) = Bus::open(&run, &format!("watch-{index}")) {
-        if let Ok(n) = bus.notifier(&exit_event_name(&run)) {
-            let _ = n.notify();
-        }
+    if let Some(n) = &notifier {
+        let _ = n.notify();
     }
+    drop(notifier);
+    drop(bus);
 }

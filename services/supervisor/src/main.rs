@@ -138,6 +138,24 @@ enum Abort {
 fn run_scenario(path: &Path, scenario: &Scenario, run: &RunName, output: &Path) -> Result<bool> {
     // A crashed earlier run of the same name may have left resources behind.
     remove_run_resources(run);
+    let supervised = supervise(path, scenario, run, output);
+    // Every port, node and child is gone now: remove what is left of the run.
+    remove_run_resources(run);
+    let leftovers = run_shm_files(run);
+    if !leftovers.is_empty() {
+        eprintln!("aviary: warning: shared memory left behind: {leftovers:?}");
+    }
+    let abort = supervised?;
+    report(scenario, output, abort)
+}
+
+/// Runs the group until it ends or must be stopped; returns why it stopped early.
+fn supervise(
+    path: &Path,
+    scenario: &Scenario,
+    run: &RunName,
+    output: &Path,
+) -> Result<Option<Abort>> {
     let topics = Topics::new(run, scenario);
     let bus = Bus::open(run, "supervisor").context("opening the run's bus")?;
     // Listeners before any child exists: no notification is lost.
@@ -292,16 +310,12 @@ fn run_scenario(path: &Path, scenario: &Scenario, run: &RunName, output: &Path) 
                 let msg = f.unwrap_or_else(|| {
                     format!("the sim reported a lockstep fault at frame {last_frame}")
                 });
-                return finish(
+                return Ok(stop_group(
                     &mut group,
                     &exit_waiter,
-                    &bus,
-                    run,
-                    scenario,
-                    output,
                     Some(Abort::Fault(msg)),
                     progress,
-                );
+                ));
             }
             let what = format!(
                 "{} (pid {}) {} at frame {last_frame}",
@@ -310,16 +324,12 @@ fn run_scenario(path: &Path, scenario: &Scenario, run: &RunName, output: &Path) 
                 describe_exit(&status)
             );
             group.members[i].exit = Some(status);
-            return finish(
+            return Ok(stop_group(
                 &mut group,
                 &exit_waiter,
-                &bus,
-                run,
-                scenario,
-                output,
                 Some(Abort::ChildDied(what)),
                 progress,
-            );
+            ));
         }
         if group.all_exited() {
             break None;
@@ -334,46 +344,32 @@ fn run_scenario(path: &Path, scenario: &Scenario, run: &RunName, output: &Path) 
             }
         }
     };
-    finish(
-        &mut group,
-        &exit_waiter,
-        &bus,
-        run,
-        scenario,
-        output,
-        abort,
-        progress,
-    )
+    let abort = stop_group(&mut group, &exit_waiter, abort, progress);
+    let _ = bus.node().try_cleanup_dead_nodes();
+    Ok(abort)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn finish(
+/// Stops the group (gently if it ended by itself) and joins the watcher threads.
+fn stop_group(
     group: &mut Group,
     exit_waiter: &Waiter<'_>,
-    bus: &Bus,
-    run: &RunName,
-    scenario: &Scenario,
-    output: &Path,
     abort: Option<Abort>,
     progress: Option<indicatif::ProgressBar>,
-) -> Result<bool> {
+) -> Option<Abort> {
     if let Some(pb) = progress {
         pb.finish_and_clear();
     }
-    if abort.is_some() {
-        group.stop(exit_waiter, Duration::from_secs(3));
-    } else {
+    if abort.is_none() {
         group.wait_all(exit_waiter, Duration::from_secs(10));
-        group.stop(exit_waiter, Duration::from_secs(3));
     }
-    let _ = bus.node().try_cleanup_dead_nodes();
-    let _ = bus;
-    remove_run_resources(run);
-    let leftovers = run_shm_files(run);
-    if !leftovers.is_empty() {
-        eprintln!("aviary: warning: shared memory left behind: {leftovers:?}");
-    }
+    group.stop(exit_waiter, Duration::from_secs(3));
+    group.join_watchers();
+    abort
+}
 
+/// Prints why the run stopped, the summary read back from the recording and the
+/// criteria; true when the run succeeded.
+fn report(scenario: &Scenario, output: &Path, abort: Option<Abort>) -> Result<bool> {
     if let Some(a) = &abort {
         let msg = match a {
             Abort::Fault(f) => format!("run aborted: fault: {f}"),

@@ -1,0 +1,131 @@
+//! Bad scenarios are refused before anything starts: exit code 2, a message naming the
+//! field and the line, no process spawned, no shared memory, no recording.
+//! Fixtures: `tests/data/*.toml`, each a copy of ch5 case 1 with one defect.
+
+use std::path::Path;
+
+use crate::support::{fixture, run, Scratch};
+
+/// Where the error must point.
+enum Line {
+    /// The line whose text is exactly this (trimmed).
+    Of(&'static str),
+    /// A field missing from the top level: the root table starts at line 1.
+    Root,
+    /// A field missing from a table: the line of the table's header.
+    Header(&'static str),
+}
+
+fn line_number(path: &Path, line: &Line) -> usize {
+    let text = std::fs::read_to_string(path).expect("fixture");
+    let wanted = match line {
+        Line::Root => return 1,
+        Line::Of(l) | Line::Header(l) => *l,
+    };
+    let hits: Vec<usize> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.trim() == wanted)
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(
+        hits.len(),
+        1,
+        "{}: `{wanted}` must occur once",
+        path.display()
+    );
+    hits[0]
+}
+
+fn refused(file: &str, tag: &str, field: &str, line: Line) {
+    let scratch = Scratch::new(tag);
+    let path = fixture(file);
+    let line = line_number(&path, &line);
+    let out = run(&path, &scratch);
+    let t = out.transcript();
+    assert_eq!(out.code(), Some(2), "{file}: bad input exits 2\n{t}");
+    let at = format!("{}:{line}:", path.display());
+    assert!(
+        out.stderr.contains(&at),
+        "{file}: the message does not point at line {line} (`{at}`)\n{t}"
+    );
+    // Named as a field: `field` or the last step of a dotted path (`rates.control_hz`).
+    assert!(
+        out.stderr.contains(&format!("`{field}`")) || out.stderr.contains(&format!(".{field}`")),
+        "{file}: the message does not name the field `{field}`\n{t}"
+    );
+    assert!(
+        !out.stderr.contains("spawned"),
+        "{file}: processes were spawned\n{t}"
+    );
+    assert!(
+        !scratch.record.exists(),
+        "{file}: a recording was created\n{t}"
+    );
+    crate::support::assert_nothing_left(&scratch, &[], &t);
+}
+
+#[test]
+fn a_missing_table_is_refused() {
+    refused("missing_success.toml", "bad-missing", "success", Line::Root);
+}
+
+#[test]
+fn a_missing_field_is_refused_at_its_table() {
+    refused(
+        "missing_goal_tolerance.toml",
+        "bad-missing-tol",
+        "goal_tolerance",
+        Line::Header("[success]"),
+    );
+}
+
+#[test]
+fn an_unknown_field_is_refused() {
+    refused(
+        "unknown_field.toml",
+        "bad-unknown",
+        "foo",
+        Line::Of("foo = 1"),
+    );
+}
+
+#[test]
+fn a_wrongly_typed_field_is_refused() {
+    refused(
+        "wrong_type.toml",
+        "bad-type",
+        "physics_hz",
+        Line::Of("physics_hz = \"fast\""),
+    );
+}
+
+#[test]
+fn a_non_positive_rate_is_refused() {
+    refused(
+        "zero_control_hz.toml",
+        "bad-rate",
+        "control_hz",
+        Line::Of("control_hz = 0.0"),
+    );
+}
+
+#[test]
+fn a_nan_radius_is_refused() {
+    refused(
+        "nan_radius.toml",
+        "bad-nan",
+        "radius",
+        Line::Of("radius = nan"),
+    );
+}
+
+#[test]
+fn a_goal_inside_an_obstacle_is_refused() {
+    refused(
+        "goal_inside_obstacle.toml",
+        "bad-goal",
+        "goal",
+        Line::Of("goal = [0.0, 4.0, 2.0]"),
+    );
+}

@@ -1,0 +1,15 @@
+//! End-to-end tests: each launches the real `aviary run` process group (release
+//! binaries of the shared target directory) in its own run namespace and checks exit
+//! code, output, the MCAP recording and that nothing is left behind.
+//!
+//! Build first: `cargo build --release --workspace`, then
+//! `cargo test --release -p aviary-tests`.
+
+mod support;
+
+mod bad_scenarios;
+mod ch5_cases;
+mod kill_child;
+mod late_process;
+mod no_avoidance;
+mod two_vehicles;
