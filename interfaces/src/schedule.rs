@@ -145,3 +145,75 @@ mod queue_tests {
         assert_eq!(q.latest_until(80), Some("p66"));
     }
 }
+
+/// Joins a periodic role's trigger (the state of a due frame k) with the input it
+/// needs for k (the message of the input's last due frame ≤ k), in frame order: the
+/// pure core of every periodic service's step loop.
+#[derive(Debug, Clone)]
+pub struct StepJoin<T, I> {
+    period: u64,
+    input_period: u64,
+    triggers: std::collections::VecDeque<(u64, T)>,
+    inputs: InputQueue<I>,
+}
+
+impl<T: Clone, I: Clone> StepJoin<T, I> {
+    /// A role running every `period` frames whose input is due every `input_period`.
+    pub fn new(period: u64, input_period: u64) -> Self {
+        StepJoin {
+            period,
+            input_period,
+            triggers: std::collections::VecDeque::new(),
+            inputs: InputQueue::default(),
+        }
+    }
+
+    /// A trigger message of `frame`; kept only when the role is due at `frame`.
+    pub fn push_trigger(&mut self, frame: u64, trigger: T) {
+        if Schedule::due(self.period, frame) {
+            self.triggers.push_back((frame, trigger));
+        }
+    }
+
+    /// An input message of `frame`.
+    pub fn push_input(&mut self, frame: u64, input: I) {
+        self.inputs.push(frame, input);
+    }
+
+    /// The next step that can run — `(k, trigger of k, input for k)` — or `None` while
+    /// the oldest pending step still waits for its input.
+    pub fn next_step(&mut self) -> Option<(u64, T, I)> {
+        let (k, _) = self.triggers.front()?;
+        let input = self.inputs.for_frame(self.input_period, *k)?;
+        let (k, trigger) = self.triggers.pop_front()?;
+        Some((k, trigger, input))
+    }
+}
+
+#[cfg(test)]
+mod join_tests {
+    use super::*;
+
+    #[test]
+    fn steps_run_in_order_once_their_input_is_there() {
+        let mut j = StepJoin::new(10, 33);
+        for f in [0, 5, 10, 20, 30, 40] {
+            j.push_trigger(f, f);
+        }
+        assert_eq!(j.next_step(), None, "no input yet");
+        j.push_input(0, "p0");
+        assert_eq!(j.next_step(), Some((0, 0, "p0")));
+        assert_eq!(j.next_step(), Some((10, 10, "p0")), "frame 5 is not due");
+        assert_eq!(j.next_step(), Some((20, 20, "p0")));
+        assert_eq!(j.next_step(), Some((30, 30, "p0")));
+        assert_eq!(j.next_step(), None, "frame 40 needs p33");
+        j.push_input(33, "p33");
+        j.push_input(66, "p66");
+        assert_eq!(
+            j.next_step(),
+            Some((40, 40, "p33")),
+            "p66 arrived early but 40 uses p33"
+        );
+        assert_eq!(j.next_step(), None);
+    }
+}

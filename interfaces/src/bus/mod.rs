@@ -12,7 +12,7 @@ mod waiter;
 
 pub use cloud::{CloudPublisher, CloudSubscriber};
 pub use error::BusError;
-pub use process::{ArgsError, ProcessArgs, ProcessContext, StartError};
+pub use process::{exit_on_error, ArgsError, ProcessArgs, ProcessContext, StartError};
 pub use publisher::Publisher;
 pub use subscriber::Subscriber;
 pub use waiter::{waitset, WaitOutcome, Waiter};

@@ -2,10 +2,12 @@
 //! announce readiness.
 
 use std::path::PathBuf;
+use std::time::Duration;
 
 use iceoryx2::prelude::*;
 
-use super::{Bus, BusError};
+use super::{waitset, Bus, BusError, Listener, Subscriber, WaitOutcome, Waiter};
+use crate::msgs::Clock;
 use crate::roles::Role;
 use crate::scenario::Scenario;
 use crate::topics::{RunName, Topics};
@@ -104,5 +106,44 @@ impl ProcessContext {
             .notify_with_custom_event_id(EventId::new(self.role.id()))
             .map_err(|e| BusError::port("notify", &name, format!("{e:?}")))?;
         Ok(())
+    }
+
+    /// The loop of a lockstep service: announces readiness, then blocks until the
+    /// clock or one of `inputs` is notified and calls `on_wake` to drain and step;
+    /// returns after the wake-up that delivered the final clock, or on SIGINT/SIGTERM.
+    /// Create every subscriber before calling it (their listeners must exist before
+    /// readiness is announced).
+    pub fn serve<E: From<BusError>>(
+        &self,
+        clock: &Subscriber<Clock>,
+        inputs: Vec<&Listener>,
+        mut on_wake: impl FnMut() -> Result<(), E>,
+    ) -> Result<(), E> {
+        let ws = waitset()?;
+        let mut listeners = vec![clock.listener()];
+        listeners.extend(inputs);
+        let waiter = Waiter::new(&ws, listeners)?;
+        self.notify_ready()?;
+        loop {
+            // Long timeout: the sim may legitimately be busy; liveness is the
+            // supervisor's job.
+            if waiter.wait(Duration::from_secs(3600))? == WaitOutcome::Terminate {
+                return Ok(());
+            }
+            let mut final_seen = false;
+            clock.drain(|c| final_seen |= c.is_final())?;
+            on_wake()?;
+            if final_seen {
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// Ends a role process: prints the error chain (`{:#}`) and exits 1 on failure.
+pub fn exit_on_error<E: std::fmt::Display>(binary: &str, result: Result<(), E>) {
+    if let Err(e) = result {
+        eprintln!("{binary}: error: {e:#}");
+        std::process::exit(1);
     }
 }

@@ -3,26 +3,21 @@
 //! last planning frame ≤ k and publishes the attitude-thrust command stamped k (the
 //! sim waits for it). Blocks on events; exits on the final clock.
 
-use std::time::Duration;
-
 use anyhow::{Context, Result};
 use aviary_control::{step, ReferencePoint, SmcParams, VehicleKinematics};
-use aviary_interfaces::bus::{waitset, ProcessContext, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{exit_on_error, ProcessContext};
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{quat_to_array, AttitudeThrust, Header, State, TrajectoryReference};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::ControlConfig;
-use aviary_interfaces::schedule::{InputQueue, Schedule};
+use aviary_interfaces::schedule::{Schedule, StepJoin};
 use aviary_sim::scene::preset_params;
 
 /// Tilt limit of the tracking controller [deg].
 const MAX_TILT_DEG: f64 = 35.0;
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("aviary-control: error: {e:#}");
-        std::process::exit(1);
-    }
+    exit_on_error("aviary-control", run());
 }
 
 fn run() -> Result<()> {
@@ -60,37 +55,17 @@ fn run() -> Result<()> {
         .map(|v| ctx.bus.publisher(&t.command(v)))
         .collect::<Result<Vec<_>, _>>()?;
 
-    let mut pending: Vec<std::collections::VecDeque<State>> = vec![Default::default(); n as usize];
-    let mut references: Vec<InputQueue<TrajectoryReference>> =
-        (0..n).map(|_| InputQueue::default()).collect();
+    let mut joins: Vec<StepJoin<State, TrajectoryReference>> = (0..n)
+        .map(|_| StepJoin::new(schedule.control_period, schedule.planning_period))
+        .collect();
+    let mut inputs: Vec<_> = states.iter().map(|s| s.listener()).collect();
+    inputs.extend(refs.iter().map(|s| s.listener()));
 
-    let ws = waitset()?;
-    let mut listeners = vec![clock.listener()];
-    listeners.extend(states.iter().map(|s| s.listener()));
-    listeners.extend(refs.iter().map(|s| s.listener()));
-    let waiter = Waiter::new(&ws, listeners)?;
-    ctx.notify_ready()?;
-
-    loop {
-        match waiter.wait(Duration::from_secs(3600))? {
-            WaitOutcome::Terminate => return Ok(()),
-            WaitOutcome::TimedOut | WaitOutcome::Notified => {}
-        }
-        let mut final_seen = false;
-        clock.drain(|c| final_seen |= c.is_final())?;
+    ctx.serve(&clock, inputs, || -> Result<()> {
         for v in 0..n as usize {
-            states[v].drain(|s| {
-                if Schedule::due(schedule.control_period, s.header.frame) {
-                    pending[v].push_back(s);
-                }
-            })?;
-            refs[v].drain(|r| references[v].push(r.header.frame, r))?;
-            while let Some(s) = pending[v].front().copied() {
-                let k = s.header.frame;
-                let Some(r) = references[v].for_frame(schedule.planning_period, k) else {
-                    break; // its reference has not arrived yet
-                };
-                pending[v].pop_front();
+            states[v].drain(|s| joins[v].push_trigger(s.header.frame, s))?;
+            refs[v].drain(|r| joins[v].push_input(r.header.frame, r))?;
+            while let Some((k, s, r)) = joins[v].next_step() {
                 let out = step(
                     &params[v],
                     &VehicleKinematics {
@@ -113,8 +88,6 @@ fn run() -> Result<()> {
                 })?;
             }
         }
-        if final_seen {
-            return Ok(());
-        }
-    }
+        Ok(())
+    })
 }

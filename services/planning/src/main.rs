@@ -3,10 +3,8 @@
 //! frame ≤ k, steps the generator, and publishes p_r, v_r, a_r, ψ_r stamped k; mode
 //! switches are published as events. Blocks on events; exits on the final clock.
 
-use std::time::Duration;
-
 use anyhow::{Context, Result};
-use aviary_interfaces::bus::{waitset, ProcessContext, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{exit_on_error, ProcessContext};
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{
     event_kind, Event, Header, Perception, State, TrajectoryReference, MODE_OBSTACLE_AVOIDANCE,
@@ -14,16 +12,13 @@ use aviary_interfaces::msgs::{
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::StrategyConfig;
-use aviary_interfaces::schedule::{InputQueue, Schedule};
+use aviary_interfaces::schedule::{Schedule, StepJoin};
 use aviary_planning::{
     step, Ch5Params, Ch5State, Mode, ObstacleObservation, PlannerInput, YawMode,
 };
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("aviary-planning: error: {e:#}");
-        std::process::exit(1);
-    }
+    exit_on_error("aviary-planning", run());
 }
 
 fn mode_code(m: Mode) -> u32 {
@@ -77,37 +72,19 @@ fn run() -> Result<()> {
 
     let goals: Vec<Vec3> = sc.vehicles.iter().map(|v| Vec3::from(v.goal)).collect();
     let mut planners: Vec<Option<Ch5State>> = vec![None; n as usize];
-    let mut pending: Vec<std::collections::VecDeque<State>> = vec![Default::default(); n as usize];
-    let mut percepts: Vec<InputQueue<Perception>> = (0..n).map(|_| InputQueue::default()).collect();
+    let mut joins: Vec<StepJoin<State, Perception>> = (0..n as usize)
+        .map(|v| StepJoin::new(schedule.planning_period, schedule.camera_period(v)))
+        .collect();
     let dt = schedule.planning_period as f64 * sc.dt();
 
-    let ws = waitset()?;
-    let mut listeners = vec![clock.listener()];
-    listeners.extend(states.iter().map(|s| s.listener()));
-    listeners.extend(perceptions.iter().map(|s| s.listener()));
-    let waiter = Waiter::new(&ws, listeners)?;
-    ctx.notify_ready()?;
+    let mut inputs: Vec<_> = states.iter().map(|s| s.listener()).collect();
+    inputs.extend(perceptions.iter().map(|s| s.listener()));
 
-    loop {
-        match waiter.wait(Duration::from_secs(3600))? {
-            WaitOutcome::Terminate => return Ok(()),
-            WaitOutcome::TimedOut | WaitOutcome::Notified => {}
-        }
-        let mut final_seen = false;
-        clock.drain(|c| final_seen |= c.is_final())?;
+    ctx.serve(&clock, inputs, || -> Result<()> {
         for v in 0..n as usize {
-            states[v].drain(|s| {
-                if Schedule::due(schedule.planning_period, s.header.frame) {
-                    pending[v].push_back(s);
-                }
-            })?;
-            perceptions[v].drain(|p| percepts[v].push(p.header.frame, p))?;
-            while let Some(s) = pending[v].front().copied() {
-                let k = s.header.frame;
-                let Some(p) = percepts[v].for_frame(schedule.camera_period(v), k) else {
-                    break; // its perception has not arrived yet
-                };
-                pending[v].pop_front();
+            states[v].drain(|s| joins[v].push_trigger(s.header.frame, s))?;
+            perceptions[v].drain(|p| joins[v].push_input(p.header.frame, p))?;
+            while let Some((k, s, p)) = joins[v].next_step() {
                 let planner = match &mut planners[v] {
                     Some(pl) => pl,
                     slot => slot.insert(
@@ -157,8 +134,6 @@ fn run() -> Result<()> {
                 }
             }
         }
-        if final_seen {
-            return Ok(());
-        }
-    }
+        Ok(())
+    })
 }

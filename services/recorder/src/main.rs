@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use aviary_interfaces::bus::{waitset, ProcessContext, Subscriber, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{
+    exit_on_error, waitset, ProcessContext, Subscriber, WaitOutcome, Waiter,
+};
 use aviary_interfaces::msgs::{
     event_kind, CloudHeader, Event, Header, Point, RecorderAck, Stamped, RUN_LEVEL,
 };
@@ -59,10 +61,7 @@ impl Sink {
 }
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("aviary-recorder: error: {e:#}");
-        std::process::exit(1);
-    }
+    exit_on_error("aviary-recorder", run());
 }
 
 fn open<T>(

@@ -2,10 +2,8 @@
 //! nearest point) and the safe direction i_T, published as `Perception` stamped with
 //! the cloud's frame. Blocks on the clouds' events; exits on the final clock.
 
-use std::time::Duration;
-
 use anyhow::{Context, Result};
-use aviary_interfaces::bus::{waitset, ProcessContext, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{exit_on_error, ProcessContext};
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{Header, Perception, State};
 use aviary_interfaces::roles::Role;
@@ -13,10 +11,7 @@ use aviary_interfaces::schedule::InputQueue;
 use aviary_sensing::{perceive, CloudInput, SensingParams, SensingState};
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("aviary-sensing: error: {e:#}");
-        std::process::exit(1);
-    }
+    exit_on_error("aviary-sensing", run());
 }
 
 fn run() -> Result<()> {
@@ -52,20 +47,9 @@ fn run() -> Result<()> {
     let mut state: Vec<SensingState> = (0..n).map(|_| SensingState::default()).collect();
     let mut latest: Vec<InputQueue<State>> = (0..n).map(|_| InputQueue::default()).collect();
 
-    let ws = waitset()?;
-    let mut listeners = vec![clock.listener()];
-    listeners.extend(clouds.iter().map(|c| c.listener()));
-    let waiter = Waiter::new(&ws, listeners)?;
-    ctx.notify_ready()?;
-
     let mut points: Vec<[f32; 3]> = Vec::new();
-    loop {
-        match waiter.wait(Duration::from_secs(3600))? {
-            WaitOutcome::Terminate => return Ok(()),
-            WaitOutcome::TimedOut | WaitOutcome::Notified => {}
-        }
-        let mut final_seen = false;
-        clock.drain(|c| final_seen |= c.is_final())?;
+    let inputs = clouds.iter().map(|c| c.listener()).collect();
+    ctx.serve(&clock, inputs, || -> Result<()> {
         for v in 0..n as usize {
             loop {
                 // States before each cloud: every state up to a cloud's frame was sent
@@ -110,8 +94,6 @@ fn run() -> Result<()> {
                 })?;
             }
         }
-        if final_seen {
-            return Ok(());
-        }
-    }
+        Ok(())
+    })
 }
