@@ -123,8 +123,7 @@ fn run() -> Result<()> {
     let mut pending_cmd: Vec<Option<aviary_interfaces::msgs::AttitudeThrust>> = vec![None; n];
     let mut points: Vec<[f32; 3]> = Vec::with_capacity(sc.max_cloud_points());
     let mut last_goal_frame: Option<u64> = None;
-    let settle_frames = (sc.success.goal_tolerance.max(0.0) * 0.0) as u64
-        + (sc.sim.settle_s * sc.sim.physics_hz).round() as u64;
+    let settle_frames = (sc.sim.settle_s * sc.sim.physics_hz).round() as u64;
     let goal_tol = sc.success.goal_tolerance;
 
     // Contacts and clearance of the start poses (the frame-0 states report them).
