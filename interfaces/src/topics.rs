@@ -10,7 +10,7 @@
 use std::marker::PhantomData;
 
 use crate::msgs::{
-    AttitudeThrust, Clock, Event, Perception, RecorderAck, RunStats, State, TrajectoryReference,
+    AttitudeThrust, Clock, Event, Perception, Ack, RunStats, State, TrajectoryReference,
 };
 use crate::scenario::Scenario;
 
@@ -83,7 +83,7 @@ pub enum TopicKind {
     Reference,
     Command,
     Events,
-    RecorderAck,
+    Ack,
     Stats,
 }
 
@@ -218,12 +218,12 @@ impl Topics {
     }
 
     /// Recorder acknowledgements.
-    pub fn recorder_ack(&self) -> Topic<RecorderAck> {
+    pub fn recorder_ack(&self) -> Topic<Ack> {
         Topic::new(
             &self.run,
             "recorder/ack".into(),
             self.qos(self.min_period(), 1),
-            TopicKind::RecorderAck,
+            TopicKind::Ack,
             None,
         )
     }

@@ -7,8 +7,8 @@ crate::message! {
     /// The recorder has written everything it received up to and including clock frame
     /// `header.frame`. The sim never runs more than the scenario's lag bound ahead of it.
     /// Publisher: recorder. Consumer: sim.
-    #[type_name = "aviary::RecorderAck"]
-    pub struct RecorderAck {
+    #[type_name = "aviary::Ack"]
+    pub struct Ack {
         [""] pub header: Header,
         /// Messages written so far.
         [""] pub messages: u64,
@@ -16,7 +16,7 @@ crate::message! {
         ["B"] pub bytes: u64,
     }
 }
-crate::impl_stamped!(RecorderAck);
+crate::impl_stamped!(Ack);
 
 crate::message! {
     /// Lockstep statistics of a finished run. Publisher: sim (once, at the end).

@@ -11,7 +11,7 @@ mod perception;
 mod reference;
 mod state;
 
-pub use ack::{RecorderAck, RunStats};
+pub use ack::{Ack, RunStats};
 pub use clock::{Clock, CLOCK_FINAL};
 pub use cloud::{CloudHeader, Point};
 pub use command::AttitudeThrust;
@@ -35,7 +35,7 @@ pub fn all_schemas() -> Vec<&'static MessageSchema> {
         TrajectoryReference::schema(),
         AttitudeThrust::schema(),
         Event::schema(),
-        RecorderAck::schema(),
+        Ack::schema(),
         RunStats::schema(),
     ]
 }

@@ -11,7 +11,7 @@ use aviary_interfaces::bus::{
     exit_on_error, waitset, ProcessContext, Subscriber, WaitOutcome, Waiter,
 };
 use aviary_interfaces::msgs::{
-    event_kind, CloudHeader, Event, Header, Point, RecorderAck, Stamped, RUN_LEVEL,
+    event_kind, CloudHeader, Event, Header, Point, Ack, Stamped, RUN_LEVEL,
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schema::{ros2msg_text, Schema};
@@ -221,7 +221,7 @@ fn run() -> Result<()> {
                     finished = true;
                     return Ok(());
                 }
-                ack.publish(RecorderAck {
+                ack.publish(Ack {
                     header: Header::new(RUN_LEVEL, h.frame, h.stamp_ns, 0),
                     messages: sink.mcap.messages(),
                     bytes: sink.mcap.bytes(),
@@ -243,7 +243,7 @@ fn run() -> Result<()> {
     sink.mcap.finish().context("finishing the MCAP file")?;
     if finished {
         // The file is complete: let the sim end the run.
-        ack.publish(RecorderAck {
+        ack.publish(Ack {
             header: Header::new(RUN_LEVEL, u64::MAX, 0, 0),
             messages,
             bytes,
