@@ -3,6 +3,8 @@
 
 #[cfg(feature = "bus")]
 pub mod bus;
+pub mod codegen;
+pub mod decode;
 pub mod math;
 pub mod msgs;
 pub mod roles;

@@ -10,7 +10,7 @@
 use std::marker::PhantomData;
 
 use crate::msgs::{
-    AttitudeThrust, Clock, Event, Perception, Ack, RunStats, State, TrajectoryReference,
+    Ack, AttitudeThrust, Clock, Event, Perception, RunStats, State, TrajectoryReference,
 };
 use crate::scenario::Scenario;
 
@@ -50,6 +50,17 @@ impl RunName {
     pub fn root_path(&self) -> String {
         format!("/tmp/aviary/{}/", self.0)
     }
+
+    /// The effective scenario of a live run (written by `aviary run` / `aviary replay`,
+    /// read by every process of the run).
+    pub fn scenario_path(&self) -> std::path::PathBuf {
+        std::path::Path::new(&self.root_path()).join("scenario.toml")
+    }
+
+    /// The manifest of a live run (who started it, its pid).
+    pub fn manifest_path(&self) -> std::path::PathBuf {
+        std::path::Path::new(&self.root_path()).join("run.toml")
+    }
 }
 
 impl std::fmt::Display for RunName {
@@ -59,7 +70,9 @@ impl std::fmt::Display for RunName {
 }
 
 /// Quality of service of a topic, fixed by whoever creates it first; every process
-/// builds it from the same scenario, so all agree.
+/// builds it from the same scenario, so all agree. Publisher slots are exactly the
+/// built-in publishers plus the scenario's grants: any other process attached to the
+/// run is read-only (its publisher is refused with `BusError::PublisherSlotTaken`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Qos {
     /// Publisher slots (1 for command topics: nobody can hijack a vehicle).
@@ -83,8 +96,101 @@ pub enum TopicKind {
     Reference,
     Command,
     Events,
-    Ack,
+    RecorderAck,
     Stats,
+    /// A custom lockstep participant's acknowledgements (`proc/<name>/ack`).
+    ProcessAck,
+}
+
+impl TopicKind {
+    /// Schema of one message (of one element, for clouds).
+    pub fn schema(self) -> &'static crate::schema::MessageSchema {
+        use crate::schema::Schema;
+        match self {
+            TopicKind::Clock => Clock::schema(),
+            TopicKind::State => State::schema(),
+            TopicKind::Cloud => crate::msgs::Point::schema(),
+            TopicKind::Perception => Perception::schema(),
+            TopicKind::Reference => TrajectoryReference::schema(),
+            TopicKind::Command => AttitudeThrust::schema(),
+            TopicKind::Events => Event::schema(),
+            TopicKind::RecorderAck | TopicKind::ProcessAck => Ack::schema(),
+            TopicKind::Stats => RunStats::schema(),
+        }
+    }
+
+    /// iceoryx2 payload type name of this kind's topics (the element type for clouds).
+    pub fn type_name(self) -> &'static str {
+        self.schema().type_name
+    }
+}
+
+/// A topic name relative to its run (`v0/state`, `clock`, `proc/geofence/ack`),
+/// parsed: what it carries and for which vehicle.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RelativeTopic {
+    pub kind: TopicKind,
+    pub vehicle: Option<u32>,
+    /// The process of a `proc/<name>/ack` topic.
+    pub process: Option<String>,
+}
+
+/// Parses a relative topic name (also accepts a leading `/`, the recording channel
+/// form). `None` if it is not one of Aviary's topics.
+pub fn parse_relative(rel: &str) -> Option<RelativeTopic> {
+    let rel = rel.strip_prefix('/').unwrap_or(rel);
+    let plain = |kind| {
+        Some(RelativeTopic {
+            kind,
+            vehicle: None,
+            process: None,
+        })
+    };
+    match rel {
+        "clock" => return plain(TopicKind::Clock),
+        "events" => return plain(TopicKind::Events),
+        "recorder/ack" => return plain(TopicKind::RecorderAck),
+        "stats" => return plain(TopicKind::Stats),
+        _ => {}
+    }
+    let (head, tail) = rel.split_once('/')?;
+    if head == "proc" {
+        let name = tail.strip_suffix("/ack")?;
+        return (!name.is_empty() && !name.contains('/')).then(|| RelativeTopic {
+            kind: TopicKind::ProcessAck,
+            vehicle: None,
+            process: Some(name.to_string()),
+        });
+    }
+    let digits = head.strip_prefix('v')?;
+    if digits.is_empty() || digits.len() > 6 || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let vehicle: u32 = digits.parse().ok()?;
+    let kind = match tail {
+        "state" => TopicKind::State,
+        "cloud" => TopicKind::Cloud,
+        "perception" => TopicKind::Perception,
+        "reference" => TopicKind::Reference,
+        "command" => TopicKind::Command,
+        "events" => TopicKind::Events,
+        _ => return None,
+    };
+    Some(RelativeTopic {
+        kind,
+        vehicle: Some(vehicle),
+        process: None,
+    })
+}
+
+/// Whether a custom process may be granted a topic of this kind: outputs of the
+/// built-in services (handed over) and event topics (shared). The clock, vehicle state
+/// and clouds belong to the sim; acknowledgements and statistics to their owners.
+pub fn grantable(kind: TopicKind) -> bool {
+    matches!(
+        kind,
+        TopicKind::Perception | TopicKind::Reference | TopicKind::Command | TopicKind::Events
+    )
 }
 
 /// A typed topic: name, recording channel, QoS, vehicle.
@@ -145,6 +251,10 @@ pub struct Topics {
     control_period: u64,
     planning_period: u64,
     max_cloud_points: usize,
+    /// Publish grants of custom processes: (relative topic, count).
+    grants: Vec<(String, usize)>,
+    /// Names of the custom lockstep participants.
+    participants: Vec<String>,
 }
 
 const MAX_SUBSCRIBERS: usize = 16;
@@ -165,7 +275,44 @@ impl Topics {
             control_period: scenario.period_frames(scenario.rates.control_hz),
             planning_period: scenario.period_frames(scenario.rates.planning_hz),
             max_cloud_points: scenario.max_cloud_points(),
+            grants: scenario
+                .processes
+                .iter()
+                .flat_map(|p| p.publish.iter())
+                .map(|t| (t.clone(), scenario.grants(t)))
+                .collect(),
+            participants: scenario
+                .processes
+                .iter()
+                .filter(|p| p.lockstep)
+                .map(|p| p.name.clone())
+                .collect(),
         }
+    }
+
+    /// Extra publisher slots granted on relative topic `rel`.
+    fn granted(&self, rel: &str) -> usize {
+        self.grants
+            .iter()
+            .find(|(t, _)| t == rel)
+            .map(|(_, n)| *n)
+            .unwrap_or(0)
+    }
+
+    /// Names of the custom lockstep participants.
+    pub fn participants(&self) -> &[String] {
+        &self.participants
+    }
+
+    /// The acknowledgement topic of custom process `name` (a lockstep participant).
+    pub fn process_ack(&self, name: &str) -> Topic<Ack> {
+        Topic::new(
+            &self.run,
+            format!("proc/{name}/ack"),
+            self.qos(self.min_period(), 1),
+            TopicKind::ProcessAck,
+            None,
+        )
     }
 
     /// Number of vehicles.
@@ -204,7 +351,7 @@ impl Topics {
         Topic::new(
             &self.run,
             "clock".into(),
-            self.qos(self.min_period(), 2),
+            self.qos(self.min_period(), 1),
             TopicKind::Clock,
             None,
         )
@@ -212,7 +359,7 @@ impl Topics {
 
     /// Run-level events (faults, run end).
     pub fn run_events(&self) -> Topic<Event> {
-        let mut q = self.qos(1, 8);
+        let mut q = self.qos(1, 2 + self.granted("events"));
         q.buffer = q.buffer.max(64);
         Topic::new(&self.run, "events".into(), q, TopicKind::Events, None)
     }
@@ -223,7 +370,7 @@ impl Topics {
             &self.run,
             "recorder/ack".into(),
             self.qos(self.min_period(), 1),
-            TopicKind::Ack,
+            TopicKind::RecorderAck,
             None,
         )
     }
@@ -243,7 +390,7 @@ impl Topics {
         Topic::new(
             &self.run,
             format!("v{v}/state"),
-            self.qos(self.state_period, 2),
+            self.qos(self.state_period, 1),
             TopicKind::State,
             Some(v),
         )
@@ -251,7 +398,7 @@ impl Topics {
 
     pub fn cloud(&self, v: u32) -> Topic<Cloud> {
         let period = self.camera_periods.get(v as usize).copied().unwrap_or(1);
-        let mut q = self.qos(period, 2);
+        let mut q = self.qos(period, 1);
         q.max_subscribers = 8;
         q.max_slice_len = self.max_cloud_points;
         Topic::new(
@@ -268,7 +415,7 @@ impl Topics {
         Topic::new(
             &self.run,
             format!("v{v}/perception"),
-            self.qos(period, 2),
+            self.qos(period, 1),
             TopicKind::Perception,
             Some(v),
         )
@@ -284,7 +431,9 @@ impl Topics {
         )
     }
 
-    /// The vehicle's command topic: exactly one publisher slot.
+    /// The vehicle's command topic: exactly one publisher slot (the built-in control,
+    /// or the custom process granted it, which then replaces control for this vehicle;
+    /// perception and reference are handed over the same way).
     pub fn command(&self, v: u32) -> Topic<AttitudeThrust> {
         Topic::new(
             &self.run,
@@ -297,7 +446,7 @@ impl Topics {
 
     /// Per-vehicle events (mode switches, goal reached, collisions).
     pub fn vehicle_events(&self, v: u32) -> Topic<Event> {
-        let mut q = self.qos(1, 8);
+        let mut q = self.qos(1, 2 + self.granted(&format!("v{v}/events")));
         q.buffer = q.buffer.max(64);
         Topic::new(
             &self.run,
@@ -333,6 +482,9 @@ impl Topics {
             out.push(self.reference(v).erased());
             out.push(self.command(v).erased());
             out.push(self.vehicle_events(v).erased());
+        }
+        for p in &self.participants {
+            out.push(self.process_ack(p).erased());
         }
         out
     }

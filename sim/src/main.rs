@@ -14,7 +14,7 @@ use aviary_interfaces::msgs::{
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schedule::Schedule;
-use aviary_sim::lockstep::{Missing, Progress};
+use aviary_sim::lockstep::{Missing, Progress, Who};
 use aviary_sim::scene::world_from_config;
 use aviary_sim::vehicle::SimVehicle;
 
@@ -85,6 +85,11 @@ fn run() -> Result<()> {
         .map(|v| ctx.bus.subscriber(&t.reference(v)))
         .collect::<Result<Vec<_>, _>>()?;
     let acks = ctx.bus.subscriber(&t.recorder_ack())?;
+    let participant_acks = t
+        .participants()
+        .iter()
+        .map(|name| ctx.bus.subscriber(&t.process_ack(name)))
+        .collect::<Result<Vec<_>, _>>()?;
     let start = ctx.bus.listener(&t.start_event())?;
     // Outputs.
     let mut clock = ctx.bus.publisher(&t.clock())?;
@@ -102,6 +107,7 @@ fn run() -> Result<()> {
 
     let ws = waitset()?;
     let mut listeners = vec![acks.listener()];
+    listeners.extend(participant_acks.iter().map(|s| s.listener()));
     listeners.extend(commands.iter().map(|s| s.listener()));
     listeners.extend(perceptions.iter().map(|s| s.listener()));
     listeners.extend(references.iter().map(|s| s.listener()));
@@ -118,7 +124,15 @@ fn run() -> Result<()> {
     }
 
     let timeout = Duration::from_secs_f64(sc.lockstep.timeout_s);
-    let mut progress = Progress::new(n);
+    let mut progress = Progress::new(n).with_participants(t.participants());
+    // Outputs handed over to custom processes blame them when late.
+    for v in 0..n {
+        for (i, what) in ["perception", "reference", "command"].iter().enumerate() {
+            if let Some(p) = sc.granted(&format!("v{v}/{what}")) {
+                progress.set_owner(i, v, Who::Process(p.name.clone()));
+            }
+        }
+    }
     let mut published_clocks: VecDeque<u64> = VecDeque::new();
     let mut pending_cmd: Vec<Option<aviary_interfaces::msgs::AttitudeThrust>> = vec![None; n];
     let mut points: Vec<[f32; 3]> = Vec::with_capacity(sc.max_cloud_points());
@@ -157,6 +171,9 @@ fn run() -> Result<()> {
     macro_rules! drain {
         () => {{
             acks.drain(|a| progress.recorder = Some(a.header.frame))?;
+            for (i, p) in participant_acks.iter().enumerate() {
+                p.drain(|a| progress.participants[i] = Some(a.header.frame))?;
+            }
             for v in 0..n {
                 perceptions[v].drain(|m| progress.perception[v] = Some(m.header.frame))?;
                 references[v].drain(|m| progress.reference[v] = Some(m.header.frame))?;
@@ -217,23 +234,15 @@ fn run() -> Result<()> {
                 flags: CLOCK_FINAL,
                 pad: 0,
             })?;
-            // The recorder acknowledges a complete file with frame u64::MAX.
+            // The recorder acknowledges a complete file with frame u64::MAX, the custom
+            // participants the final frame.
             wait_until(
                 &waiter,
                 timeout * 3,
                 &mut wait_ns,
                 || {
                     drain!();
-                    Ok(if progress.recorder == Some(u64::MAX) {
-                        None
-                    } else {
-                        Some(Missing {
-                            role: Role::Recorder,
-                            vehicle: None,
-                            frame,
-                            what: "final acknowledgement",
-                        })
-                    })
+                    Ok(progress.final_ack_missing(frame))
                 },
                 &mut run_events,
                 frame,
@@ -246,6 +255,20 @@ fn run() -> Result<()> {
                 wall.as_secs_f64()
             );
             return Ok(());
+        }
+
+        // 0. Real-time pacing: frame k goes out at wall time k·dt after the start.
+        if sc.sim.realtime {
+            let due = wall0 + Duration::from_nanos(stamp);
+            loop {
+                let left = due.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    break;
+                }
+                if waiter.wait(left)? == WaitOutcome::Terminate {
+                    bail!("terminated at frame {frame}");
+                }
+            }
         }
 
         // 1. Publish what is due at k.
@@ -287,9 +310,10 @@ fn run() -> Result<()> {
         publish_ns += t_pub.elapsed().as_nanos();
 
         // 2. Wait for every due output of k (and the recorder's lag bound).
+        let acked = progress.slowest_ack();
         while published_clocks
             .front()
-            .is_some_and(|f| progress.recorder.is_some_and(|a| a >= *f))
+            .is_some_and(|f| acked.is_some_and(|a| a >= *f))
         {
             published_clocks.pop_front();
         }

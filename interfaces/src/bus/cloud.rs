@@ -64,6 +64,16 @@ impl CloudPublisher {
         mut header: CloudHeader,
         points: &[[f32; 3]],
     ) -> Result<(), BusError> {
+        header.header.seq = self.seq;
+        self.publish_verbatim(header, points)
+    }
+
+    /// Publishes `points` under `header` as it is, `seq` included (replay).
+    pub fn publish_verbatim(
+        &mut self,
+        header: CloudHeader,
+        points: &[[f32; 3]],
+    ) -> Result<(), BusError> {
         if points.len() > self.max {
             return Err(BusError::TooLarge {
                 topic: self.name.clone(),
@@ -71,8 +81,7 @@ impl CloudPublisher {
                 max: self.max,
             });
         }
-        header.header.seq = self.seq;
-        self.seq += 1;
+        self.seq = header.header.seq + 1;
         let mut sample = self
             .inner
             .loan_slice_uninit(points.len())

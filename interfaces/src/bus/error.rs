@@ -15,10 +15,14 @@ pub enum BusError {
         detail: String,
     },
     #[error(
-        "topic `{topic}` admits {slots} publisher(s) and none is free: command topics can be \
-         published only by the process the scenario grants them to"
+        "topic `{topic}` admits {slots} publisher(s) and none is free: it can be published \
+         only by its owner or by a process the scenario grants it to \
+         (`publish = [\"<topic>\"]` in its [[process]] table); attached processes are \
+         read-only otherwise"
     )]
     PublisherSlotTaken { topic: String, slots: usize },
+    #[error("no topic `{topic}` in this run (is the run live? `aviary topic list` shows its topics)")]
+    NoSuchTopic { topic: String },
     #[error("message on `{topic}` is {len} elements, above the topic maximum {max}")]
     TooLarge {
         topic: String,

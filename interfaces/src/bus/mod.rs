@@ -3,15 +3,19 @@
 //! One node per process, configured with the run's own prefix and root path so runs
 //! (and parallel tests) never see each other.
 
+mod attach;
 mod cloud;
 mod error;
+mod probe;
 mod process;
 mod publisher;
 mod subscriber;
 mod waiter;
 
+pub use attach::{AttachError, Attached};
 pub use cloud::{CloudPublisher, CloudSubscriber};
 pub use error::BusError;
+pub use probe::{list_topics, RawSubscriber, TopicInfo};
 pub use process::{exit_on_error, ArgsError, ProcessArgs, ProcessContext, StartError};
 pub use publisher::Publisher;
 pub use subscriber::Subscriber;
@@ -73,7 +77,7 @@ impl Bus {
         &self.node
     }
 
-    fn service_name(name: &str) -> Result<ServiceName, BusError> {
+    pub(crate) fn service_name(name: &str) -> Result<ServiceName, BusError> {
         ServiceName::new(name).map_err(|e| BusError::port("name", name, format!("{e:?}")))
     }
 

@@ -55,6 +55,19 @@ where
         Ok(())
     }
 
+    /// Publishes `msg` as it is, `header.seq` included (replay of a recording), and
+    /// notifies listeners.
+    pub fn publish_verbatim(&mut self, msg: T) -> Result<(), BusError> {
+        self.seq = msg.header().seq + 1;
+        self.inner
+            .send_copy(msg)
+            .map_err(|e| BusError::port("send", &self.name, format!("{e:?}")))?;
+        self.notifier
+            .notify()
+            .map_err(|e| BusError::port("notify", &self.name, format!("{e:?}")))?;
+        Ok(())
+    }
+
     /// Messages published so far.
     pub fn sent(&self) -> u64 {
         self.seq

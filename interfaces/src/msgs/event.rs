@@ -15,6 +15,9 @@ pub mod event_kind {
     pub const FAULT: u32 = 4;
     /// Informational.
     pub const INFO: u32 = 5;
+    /// A vehicle left (`code` 1) or re-entered (`code` 0) a geofence; `value` =
+    /// distance outside the fence [m] (0 on re-entry).
+    pub const GEOFENCE: u32 = 6;
 }
 
 /// Capacity of [`Event::source`].

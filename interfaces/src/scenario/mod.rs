@@ -32,6 +32,16 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// The scenario as TOML (what `aviary run` hands its processes after applying
+    /// command-line overrides); parses back to an equal scenario.
+    pub fn to_toml_string(&self) -> Result<String, ScenarioError> {
+        toml::to_string(self).map_err(|e| ScenarioError::Parse {
+            origin: self.name.clone(),
+            line: None,
+            message: format!("cannot serialise: {e}"),
+        })
+    }
+
     /// Reads, parses and validates a scenario file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();

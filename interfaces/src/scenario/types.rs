@@ -25,7 +25,46 @@ pub struct Scenario {
     pub strategy: StrategyConfig,
     pub control: ControlConfig,
     pub success: SuccessCriteria,
+    /// Custom processes the supervisor launches, watches and stops with the group
+    /// (`[[process]]` tables).
+    #[serde(default, rename = "process", skip_serializing_if = "Vec::is_empty")]
+    pub processes: Vec<ProcessSpec>,
 }
+
+/// A custom process attached to the run (`[[process]]`). It receives the run through
+/// its environment (`AVIARY_RUN`, `AVIARY_SCENARIO`, `AVIARY_PROCESS`,
+/// `AVIARY_PROCESS_ID`, `AVIARY_LOCKSTEP`); see `docs/attach.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessSpec {
+    /// Unique name, `[a-z0-9_-]`, 1–32 characters (its node and ack topic are named
+    /// after it).
+    pub name: String,
+    /// Program: a path (relative to the working directory) if it contains `/`, else
+    /// looked up next to the `aviary` binary, then on `PATH`.
+    pub command: String,
+    /// Arguments; `{run}`, `{scenario}` and `{name}` are substituted.
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Topics it reads, relative to the run (`v0/state`, `clock`, …).
+    #[serde(default)]
+    pub subscribe: Vec<String>,
+    /// Topics it is granted to publish. Granting a vehicle's `command`, `reference` or
+    /// `perception` hands that output over from the built-in service; event topics are
+    /// shared. Everything else is read-only.
+    #[serde(default)]
+    pub publish: Vec<String>,
+    /// A lockstep participant acknowledges every clock frame on `proc/<name>/ack`; the
+    /// sim never runs more than `lockstep.max_lag_frames` ahead of it.
+    #[serde(default)]
+    pub lockstep: bool,
+    /// Extra environment variables.
+    #[serde(default)]
+    pub env: std::collections::BTreeMap<String, String>,
+}
+
+/// Ready-event id of the `index`-th custom process (built-in roles use 0–15).
+pub const PROCESS_ID_BASE: u64 = 16;
 
 /// Simulator settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -39,6 +78,10 @@ pub struct SimConfig {
     /// Simulated time to keep flying after the last vehicle reached its goal [s].
     #[serde(default = "default_settle")]
     pub settle_s: f64,
+    /// Pace frames to the wall clock (1 s simulated per 1 s wall) so a person can
+    /// watch and attach; `aviary run --realtime` sets it.
+    #[serde(default)]
+    pub realtime: bool,
 }
 
 fn default_settle() -> f64 {
@@ -374,6 +417,21 @@ impl Scenario {
     /// Final frame index (duration / dt).
     pub fn final_frame(&self) -> u64 {
         (self.sim.duration_s * self.sim.physics_hz).round() as u64
+    }
+
+    /// The custom process granted `topic` (relative name), if any.
+    pub fn granted(&self, topic: &str) -> Option<&ProcessSpec> {
+        self.processes
+            .iter()
+            .find(|p| p.publish.iter().any(|t| t == topic))
+    }
+
+    /// Number of custom processes granted `topic` (extra publisher slots it needs).
+    pub fn grants(&self, topic: &str) -> usize {
+        self.processes
+            .iter()
+            .filter(|p| p.publish.iter().any(|t| t == topic))
+            .count()
     }
 
     /// Largest number of points any vehicle's camera can produce per cloud.

@@ -324,6 +324,99 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         &[N("success"), N("max_mission_time_s")],
         s.success.max_mission_time_s,
     )?;
+    validate_processes(&c, s)
+}
+
+/// Names a custom process may not take (built-in nodes).
+const RESERVED_NAMES: [&str; 8] = [
+    "sim",
+    "sensing",
+    "planning",
+    "control",
+    "recorder",
+    "supervisor",
+    "replay",
+    "tool",
+];
+
+fn validate_processes(c: &Checker<'_>, s: &Scenario) -> Result<(), ScenarioError> {
+    use crate::topics::{grantable, parse_relative};
+    let vehicles = s.vehicles.len() as u32;
+    let exists = |t: &crate::topics::RelativeTopic| match t.vehicle {
+        Some(v) => v < vehicles,
+        None => t
+            .process
+            .as_ref()
+            .is_none_or(|n| s.processes.iter().any(|p| &p.name == n && p.lockstep)),
+    };
+    for (i, p) in s.processes.iter().enumerate() {
+        let at = |f: &'static str| [N("process"), I(i), N(f)];
+        let ok_name = !p.name.is_empty()
+            && p.name.len() <= 32
+            && p.name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-');
+        if !ok_name {
+            return Err(c.fail(&at("name"), "must be 1–32 characters of [a-z0-9_-]"));
+        }
+        if RESERVED_NAMES.contains(&p.name.as_str()) {
+            return Err(c.fail(
+                &at("name"),
+                format!("`{}` is the name of a built-in process", p.name),
+            ));
+        }
+        if s.processes[..i].iter().any(|q| q.name == p.name) {
+            return Err(c.fail(&at("name"), format!("duplicate process `{}`", p.name)));
+        }
+        if p.command.trim().is_empty() {
+            return Err(c.fail(&at("command"), "must not be empty"));
+        }
+        for (j, t) in p.subscribe.iter().enumerate() {
+            let path = [N("process"), I(i), N("subscribe"), I(j)];
+            match parse_relative(t) {
+                Some(r) if exists(&r) => {}
+                _ => {
+                    return Err(c.fail(
+                        &path,
+                        format!("no topic `{t}` in this scenario ({vehicles} vehicle(s))"),
+                    ))
+                }
+            }
+        }
+        for (j, t) in p.publish.iter().enumerate() {
+            let path = [N("process"), I(i), N("publish"), I(j)];
+            let Some(r) = parse_relative(t).filter(|r| exists(r)) else {
+                return Err(c.fail(
+                    &path,
+                    format!("no topic `{t}` in this scenario ({vehicles} vehicle(s))"),
+                ));
+            };
+            if !grantable(r.kind) {
+                return Err(c.fail(
+                    &path,
+                    format!(
+                        "`{t}` cannot be granted: only a vehicle's perception, reference, \
+                         command and the event topics can"
+                    ),
+                ));
+            }
+            let handed_over = r.kind != crate::topics::TopicKind::Events;
+            if handed_over && s.grants(t) > 1 {
+                return Err(c.fail(
+                    &path,
+                    format!("`{t}` is granted to more than one process (it has one publisher)"),
+                ));
+            }
+        }
+        for k in p.env.keys() {
+            if k.starts_with("AVIARY_") {
+                return Err(c.fail(
+                    &[N("process"), I(i), N("env")],
+                    format!("`{k}`: AVIARY_* variables are set by the supervisor"),
+                ));
+            }
+        }
+    }
     Ok(())
 }
 

@@ -25,8 +25,16 @@ fn run() -> Result<()> {
     let states = (0..n)
         .map(|v| ctx.bus.subscriber(&t.state(v)))
         .collect::<Result<Vec<_>, _>>()?;
+    // A vehicle whose perception is granted to a custom process is its business.
+    let mine: Vec<bool> = (0..n)
+        .map(|v| ctx.scenario.granted(&format!("v{v}/perception")).is_none())
+        .collect();
     let mut out = (0..n)
-        .map(|v| ctx.bus.publisher(&t.perception(v)))
+        .map(|v| {
+            mine[v as usize]
+                .then(|| ctx.bus.publisher(&t.perception(v)))
+                .transpose()
+        })
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut params = Vec::new();
@@ -51,6 +59,9 @@ fn run() -> Result<()> {
     let inputs = clouds.iter().map(|c| c.listener()).collect();
     ctx.serve(&clock, inputs, || -> Result<()> {
         for v in 0..n as usize {
+            let Some(out) = out[v].as_mut() else {
+                continue;
+            };
             loop {
                 // States before each cloud: every state up to a cloud's frame was sent
                 // before that cloud, so draining right before receiving the cloud has
@@ -83,7 +94,7 @@ fn run() -> Result<()> {
                         stamp: h.header.stamp_ns as f64 * 1e-9,
                     },
                 );
-                out[v].publish(Perception {
+                out.publish(Perception {
                     header: Header::new(v as u32, frame, h.header.stamp_ns, 0),
                     distance: p.d,
                     distance_rate: p.d_dot,

@@ -10,14 +10,46 @@ use std::time::{Duration, Instant};
 
 use aviary_interfaces::bus::{Bus, Waiter};
 use aviary_interfaces::roles::Role;
+use aviary_interfaces::scenario::{ProcessSpec, PROCESS_ID_BASE};
 use aviary_interfaces::topics::RunName;
+
+/// What a member of the group is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MemberKind {
+    /// A built-in role.
+    Role(Role),
+    /// A custom `[[process]]` of the scenario (index into `Scenario::processes`).
+    Process { index: usize, lockstep: bool },
+}
 
 /// A child process of the group.
 #[derive(Debug)]
 pub struct Member {
-    pub role: Role,
+    /// Role name or custom process name.
+    pub name: String,
+    pub kind: MemberKind,
     pub pid: u32,
     pub exit: Option<ExitStatus>,
+}
+
+impl Member {
+    /// The built-in role, if this member is one.
+    pub fn role(&self) -> Option<Role> {
+        match self.kind {
+            MemberKind::Role(r) => Some(r),
+            MemberKind::Process { .. } => None,
+        }
+    }
+}
+
+/// How to start one member.
+#[derive(Debug, Clone)]
+pub struct Launch {
+    pub name: String,
+    pub kind: MemberKind,
+    pub program: PathBuf,
+    pub args: Vec<String>,
+    pub env: Vec<(String, String)>,
 }
 
 /// How a child ended, in words.
@@ -50,14 +82,15 @@ pub struct Group {
     pub members: Vec<Member>,
     watchers: Vec<std::thread::JoinHandle<()>>,
     exits: mpsc::Receiver<(usize, ExitStatus)>,
+    exit_tx: mpsc::Sender<(usize, ExitStatus)>,
     run: RunName,
 }
 
-/// A role binary was not found.
+/// A member could not be started.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot start {role}: {message}")]
+#[error("cannot start {name}: {message}")]
 pub struct SpawnError {
-    pub role: Role,
+    pub name: String,
     pub message: String,
 }
 
@@ -69,73 +102,170 @@ pub fn binary_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-impl Group {
-    /// Spawns every role of `roles` with the common arguments. Children die with the
-    /// supervisor (PR_SET_PDEATHSIG), so even a SIGKILLed supervisor leaves none.
-    pub fn spawn(
-        run: &RunName,
-        roles: &[Role],
-        scenario: &Path,
-        output: &Path,
-    ) -> Result<Group, SpawnError> {
-        let dir = binary_dir();
-        let (tx, rx) = mpsc::channel();
-        let mut members = Vec::new();
-        let mut watchers = Vec::new();
-        for (index, role) in roles.iter().enumerate() {
-            let exe = dir.join(role.binary());
-            if !exe.is_file() {
-                return Err(SpawnError {
-                    role: *role,
-                    message: format!(
-                        "{} not found (build the workspace: cargo build --release)",
-                        exe.display()
-                    ),
-                });
+/// How to start built-in `role`: `--run NAME --scenario PATH [--output PATH]`.
+pub fn role_launch(
+    role: Role,
+    run: &RunName,
+    scenario: &Path,
+    output: &Path,
+) -> Result<Launch, SpawnError> {
+    let exe = binary_dir().join(role.binary());
+    if !exe.is_file() {
+        return Err(SpawnError {
+            name: role.to_string(),
+            message: format!(
+                "{} not found (build the workspace: cargo build --release)",
+                exe.display()
+            ),
+        });
+    }
+    let mut args = vec![
+        "--run".to_string(),
+        run.to_string(),
+        "--scenario".to_string(),
+        scenario.display().to_string(),
+    ];
+    if role == Role::Recorder {
+        args.push("--output".into());
+        args.push(output.display().to_string());
+    }
+    Ok(Launch {
+        name: role.to_string(),
+        kind: MemberKind::Role(role),
+        program: exe,
+        args,
+        env: Vec::new(),
+    })
+}
+
+/// Resolves a custom process's program: a path if it contains `/` (relative to the
+/// working directory), else next to `aviary`, else on `PATH`.
+pub fn resolve_program(command: &str) -> Result<PathBuf, String> {
+    if command.contains('/') {
+        let p = PathBuf::from(command);
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!("`{command}` does not exist"))
+        };
+    }
+    let local = binary_dir().join(command);
+    if local.is_file() {
+        return Ok(local);
+    }
+    if let Some(path) = std::env::var_os("PATH") {
+        for dir in std::env::split_paths(&path) {
+            let p = dir.join(command);
+            if p.is_file() {
+                return Ok(p);
             }
-            let mut cmd = Command::new(&exe);
-            cmd.arg("--run")
-                .arg(run.as_str())
-                .arg("--scenario")
-                .arg(scenario)
-                .stdin(Stdio::null());
-            if *role == Role::Recorder {
-                cmd.arg("--output").arg(output);
-            }
-            // SAFETY: only async-signal-safe calls between fork and exec.
-            unsafe {
-                cmd.pre_exec(|| {
-                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                    Ok(())
-                });
-            }
-            let child: Child = cmd.spawn().map_err(|e| SpawnError {
-                role: *role,
-                message: format!("{}: {e}", exe.display()),
-            })?;
-            let pid = child.id();
-            members.push(Member {
-                role: *role,
-                pid,
-                exit: None,
-            });
-            let tx = tx.clone();
-            let run = run.clone();
-            let handle = std::thread::Builder::new()
-                .name(format!("watch-{role}"))
-                .spawn(move || watch(child, index, run, tx))
-                .map_err(|e| SpawnError {
-                    role: *role,
-                    message: format!("watcher thread: {e}"),
-                })?;
-            watchers.push(handle);
         }
-        Ok(Group {
-            members,
-            watchers,
+    }
+    Err(format!(
+        "`{command}` not found next to aviary ({}) or on PATH",
+        binary_dir().display()
+    ))
+}
+
+/// How to start custom process `index` of the scenario: its arguments with `{run}`,
+/// `{scenario}` and `{name}` substituted, and the `AVIARY_*` environment.
+pub fn process_launch(
+    spec: &ProcessSpec,
+    index: usize,
+    run: &RunName,
+    scenario: &Path,
+) -> Result<Launch, SpawnError> {
+    let program = resolve_program(&spec.command).map_err(|message| SpawnError {
+        name: format!("process `{}`", spec.name),
+        message,
+    })?;
+    let scenario_s = scenario.display().to_string();
+    let subst = |a: &str| {
+        a.replace("{run}", run.as_str())
+            .replace("{scenario}", &scenario_s)
+            .replace("{name}", &spec.name)
+    };
+    let mut env: Vec<(String, String)> = spec
+        .env
+        .iter()
+        .map(|(k, v)| (k.clone(), subst(v)))
+        .collect();
+    env.extend([
+        ("AVIARY_RUN".to_string(), run.to_string()),
+        ("AVIARY_SCENARIO".to_string(), scenario_s.clone()),
+        ("AVIARY_PROCESS".to_string(), spec.name.clone()),
+        (
+            "AVIARY_PROCESS_ID".to_string(),
+            (PROCESS_ID_BASE + index as u64).to_string(),
+        ),
+        (
+            "AVIARY_LOCKSTEP".to_string(),
+            if spec.lockstep { "1" } else { "0" }.to_string(),
+        ),
+    ]);
+    Ok(Launch {
+        name: spec.name.clone(),
+        kind: MemberKind::Process {
+            index,
+            lockstep: spec.lockstep,
+        },
+        program,
+        args: spec.args.iter().map(|a| subst(a)).collect(),
+        env,
+    })
+}
+
+impl Group {
+    /// An empty group of run `run`.
+    pub fn new(run: &RunName) -> Group {
+        let (tx, rx) = mpsc::channel();
+        Group {
+            members: Vec::new(),
+            watchers: Vec::new(),
             exits: rx,
+            exit_tx: tx,
             run: run.clone(),
-        })
+        }
+    }
+
+    /// Starts one member. Children die with the supervisor (PR_SET_PDEATHSIG), so even
+    /// a SIGKILLed supervisor leaves none.
+    pub fn spawn(&mut self, launch: Launch) -> Result<u32, SpawnError> {
+        let fail = |message: String| SpawnError {
+            name: launch.name.clone(),
+            message,
+        };
+        let mut cmd = Command::new(&launch.program);
+        cmd.args(&launch.args).stdin(Stdio::null());
+        for (k, v) in &launch.env {
+            cmd.env(k, v);
+        }
+        // SAFETY: only async-signal-safe calls between fork and exec.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+        let child: Child = cmd
+            .spawn()
+            .map_err(|e| fail(format!("{}: {e}", launch.program.display())))?;
+        let pid = child.id();
+        let index = self.members.len();
+        self.members.push(Member {
+            name: launch.name.clone(),
+            kind: launch.kind.clone(),
+            pid,
+            exit: None,
+        });
+        let tx = self.exit_tx.clone();
+        let run = self.run.clone();
+        let handle = std::thread::Builder::new()
+            .name(format!("watch-{index}"))
+            .spawn(move || watch(child, index, run, tx))
+            .map_err(|e| fail(format!("watcher thread: {e}")))?;
+        self.watchers.push(handle);
+        Ok(pid)
     }
 
     /// Records every exit reported so far; returns the newly exited members' indices.
@@ -167,6 +297,11 @@ impl Group {
                 libc::kill(m.pid as i32, sig);
             }
         }
+    }
+
+    /// Asks every member still running to stop (SIGTERM).
+    pub fn terminate_alive(&self) {
+        self.signal_alive(libc::SIGTERM);
     }
 
     /// Waits (blocking on the child-exit event) until every member has exited or

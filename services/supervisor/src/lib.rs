@@ -1,5 +1,11 @@
 //! aviary-supervisor: what the `aviary` command is made of — the recording summary and
 //! success criteria (pure), and the process group it starts and watches.
 
+pub mod attach;
 pub mod group;
+pub mod manifest;
+pub mod recording;
+pub mod replay;
+pub mod run;
 pub mod summary;
+pub mod topic;

@@ -1,0 +1,444 @@
+//! `aviary run`: one scenario's whole process group in a fresh run namespace — the
+//! built-in roles, then the scenario's custom processes — watched until it ends, then
+//! stopped, cleaned up and summarised from its recording.
+
+use std::collections::BTreeSet;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use aviary_interfaces::bus::{
+    remove_run_resources, run_shm_files, waitset, Bus, WaitOutcome, Waiter,
+};
+use aviary_interfaces::msgs::{event_kind, RUN_LEVEL};
+use aviary_interfaces::roles::Role;
+use aviary_interfaces::scenario::{Scenario, PROCESS_ID_BASE};
+use aviary_interfaces::topics::{RunName, Topics};
+
+use crate::group::{
+    describe_exit, exit_event_name, process_launch, role_launch, Group, MemberKind,
+};
+use crate::manifest::RunManifest;
+use crate::summary::{summarize, RunSummary};
+
+/// Built-in roles in start order (the sim last: it waits for the start signal).
+pub const ROLES: [Role; 5] = [
+    Role::Recorder,
+    Role::Sensing,
+    Role::Planning,
+    Role::Control,
+    Role::Sim,
+];
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum Abort {
+    Fault(String),
+    ChildDied(String),
+    Interrupted,
+    StartTimeout(Vec<String>),
+}
+
+impl std::fmt::Display for Abort {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Abort::Fault(m) => write!(f, "fault: {m}"),
+            Abort::ChildDied(w) => f.write_str(w),
+            Abort::Interrupted => f.write_str("interrupted"),
+            Abort::StartTimeout(names) => {
+                write!(f, "no ready signal within 60 s from {}", names.join(", "))
+            }
+        }
+    }
+}
+
+/// A run to start.
+pub struct RunRequest<'a> {
+    /// Scenario file (for messages).
+    pub source: &'a Path,
+    /// The effective scenario (overrides such as `--seed` applied).
+    pub scenario: &'a Scenario,
+    pub run: &'a RunName,
+    pub output: &'a Path,
+}
+
+/// Runs the group, cleans up, prints the summary; true when the run succeeded.
+pub fn run_scenario(req: &RunRequest<'_>) -> Result<bool> {
+    // A crashed earlier run of the same name may have left resources behind.
+    remove_run_resources(req.run);
+    let supervised = supervise(req);
+    // Every port, node and child is gone now: remove what is left of the run.
+    remove_run_resources(req.run);
+    let leftovers = run_shm_files(req.run);
+    if !leftovers.is_empty() {
+        eprintln!("aviary: warning: shared memory left behind: {leftovers:?}");
+    }
+    let abort = supervised?;
+    report(req.scenario, req.output, abort)
+}
+
+/// Writes the effective scenario where every process of the run reads it.
+pub fn write_run_scenario(run: &RunName, scenario: &Scenario) -> Result<PathBuf> {
+    let path = run.scenario_path();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let text = scenario
+        .to_toml_string()
+        .context("serialising the effective scenario")?;
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    Ok(path)
+}
+
+/// Runs the group until it ends or must be stopped; returns why it stopped early.
+fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
+    let (scenario, run) = (req.scenario, req.run);
+    let topics = Topics::new(run, scenario);
+    let bus = Bus::open(run, "supervisor").context("opening the run's bus")?;
+    let scenario_path = write_run_scenario(run, scenario)?;
+    let _manifest = RunManifest::write(run, "run", &scenario.name)?;
+    // Listeners before any child exists: no notification is lost.
+    let ready = bus.listener(&topics.ready_event())?;
+    let start = bus.notifier(&topics.start_event())?;
+    let child_exit = bus.listener(&exit_event_name(run))?;
+    let run_events = bus.subscriber(&topics.run_events())?;
+    let vehicle_events = (0..topics.vehicles())
+        .map(|v| bus.subscriber(&topics.vehicle_events(v)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let clock = bus.subscriber(&topics.clock())?;
+
+    let ws = waitset()?;
+    let mut listeners = vec![&ready, &child_exit, run_events.listener(), clock.listener()];
+    listeners.extend(vehicle_events.iter().map(|s| s.listener()));
+    let waiter = Waiter::new(&ws, listeners)?;
+    let exit_ws = waitset()?;
+    let exit_waiter = Waiter::new(&exit_ws, vec![&child_exit])?;
+
+    eprintln!(
+        "aviary: run `{run}`: scenario `{}` ({} vehicle(s), {:.0} s max, seed {}{}) from {}",
+        scenario.name,
+        scenario.vehicles.len(),
+        scenario.sim.duration_s,
+        scenario.seed,
+        if scenario.sim.realtime {
+            ", real time"
+        } else {
+            ""
+        },
+        req.source.display()
+    );
+    let mut group = Group::new(run);
+    for role in ROLES {
+        let pid = group.spawn(role_launch(role, run, &scenario_path, req.output)?)?;
+        eprintln!("aviary: spawned {role} (pid {pid})");
+    }
+
+    let progress = if std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new(scenario.final_frame());
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} sim {msg} [{bar:30}] {percent}%")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(pb)
+    } else {
+        None
+    };
+
+    let wall0 = Instant::now();
+    let mut ready_ids = BTreeSet::new();
+    let mut processes_spawned = scenario.processes.is_empty();
+    let mut started = false;
+    let mut last_frame = 0u64;
+    let mut sim_done = false;
+    let mut final_seen = false;
+    let mut startup_deadline = Instant::now() + Duration::from_secs(60);
+    let timeout = Duration::from_secs_f64(scenario.lockstep.timeout_s);
+    let mut roles_done_at: Option<Instant> = None;
+    let process_ids: Vec<u64> = (0..scenario.processes.len())
+        .map(|i| PROCESS_ID_BASE + i as u64)
+        .collect();
+
+    let abort: Option<Abort> = loop {
+        let outcome = waiter.wait_with(Duration::from_millis(250), |listener, id| {
+            if listener == 0 {
+                ready_ids.insert(id as u64);
+            }
+        })?;
+        if outcome == WaitOutcome::Terminate {
+            break Some(Abort::Interrupted);
+        }
+        // Readiness: roles first, then the custom processes (whose topics exist by
+        // then), then the start signal.
+        if !started {
+            let roles_ready = ROLES.iter().all(|r| ready_ids.contains(&(r.id() as u64)));
+            if roles_ready && !processes_spawned {
+                for (i, p) in scenario.processes.iter().enumerate() {
+                    let pid = group.spawn(process_launch(p, i, run, &scenario_path)?)?;
+                    eprintln!("aviary: spawned process `{}` (pid {pid})", p.name);
+                }
+                processes_spawned = true;
+                startup_deadline = Instant::now() + Duration::from_secs(60);
+            }
+            let procs_ready = process_ids.iter().all(|id| ready_ids.contains(id));
+            if roles_ready && processes_spawned && procs_ready {
+                start.notify()?;
+                started = true;
+                eprintln!(
+                    "aviary: all {} processes ready; running",
+                    ROLES.len() + scenario.processes.len()
+                );
+            } else if Instant::now() > startup_deadline {
+                let mut missing: Vec<String> = ROLES
+                    .iter()
+                    .filter(|r| !ready_ids.contains(&(r.id() as u64)))
+                    .map(|r| r.to_string())
+                    .collect();
+                if processes_spawned {
+                    missing.extend(
+                        scenario
+                            .processes
+                            .iter()
+                            .zip(&process_ids)
+                            .filter(|(_, id)| !ready_ids.contains(id))
+                            .map(|(p, _)| format!("process `{}`", p.name)),
+                    );
+                }
+                break Some(Abort::StartTimeout(missing));
+            }
+        }
+        // Fatal faults.
+        let mut fatal = None;
+        run_events.drain(|e| {
+            if e.kind == event_kind::FAULT {
+                let text = e.text_str();
+                if e.header.vehicle == RUN_LEVEL {
+                    fatal.get_or_insert(format!("{}: {text}", e.source_str()));
+                } else {
+                    eprintln!("aviary: fault ({}): {text}", e.source_str());
+                }
+            }
+        })?;
+        if let Some(f) = fatal {
+            break Some(Abort::Fault(f));
+        }
+        for sub in &vehicle_events {
+            sub.drain(|e| {
+                let builtin = matches!(
+                    e.kind,
+                    event_kind::GOAL_REACHED | event_kind::COLLISION | event_kind::MODE_SWITCH
+                );
+                // Events of custom processes are shown too (they are why one attaches).
+                let custom = !matches!(e.source_str().as_str(), "sim" | "sensing" | "planning" | "control");
+                if builtin || custom {
+                    let line = format!(
+                        "aviary: [t={:7.2} s] {}{}",
+                        e.header.stamp_ns as f64 * 1e-9,
+                        if custom {
+                            format!("{}: ", e.source_str())
+                        } else {
+                            String::new()
+                        },
+                        e.text_str()
+                    );
+                    match &progress {
+                        Some(pb) => pb.println(line),
+                        None => eprintln!("{line}"),
+                    }
+                }
+            })?;
+        }
+        clock.drain(|c| {
+            last_frame = c.header.frame;
+            final_seen |= c.is_final();
+        })?;
+        if let Some(pb) = &progress {
+            pb.set_position(last_frame);
+            let sim_s = last_frame as f64 * scenario.dt();
+            pb.set_message(format!(
+                "{sim_s:6.2} s ({:.1}x real time)",
+                sim_s / wall0.elapsed().as_secs_f64().max(1e-9)
+            ));
+        }
+        // Exits.
+        for i in group.collect_exits() {
+            let m = &group.members[i];
+            let Some(status) = m.exit else { continue };
+            let ended_normally = final_seen || sim_done;
+            match m.kind {
+                MemberKind::Role(role) => {
+                    // After the final clock every role exits 0 by itself; before it, any
+                    // exit (even code 0) of a role is a failure of the run.
+                    if status.success() && (role == Role::Sim || ended_normally) {
+                        if role == Role::Sim {
+                            sim_done = true;
+                        }
+                        continue;
+                    }
+                    if role == Role::Sim && status.code() == Some(3) {
+                        // The sim published the fault event naming the late process.
+                        let mut f = None;
+                        run_events.drain(|e| {
+                            if e.kind == event_kind::FAULT && e.header.vehicle == RUN_LEVEL {
+                                f.get_or_insert(format!("{}: {}", e.source_str(), e.text_str()));
+                            }
+                        })?;
+                        let msg = f.unwrap_or_else(|| {
+                            format!("the sim reported a lockstep fault at frame {last_frame}")
+                        });
+                        return Ok(stop_group(
+                            &mut group,
+                            &exit_waiter,
+                            Some(Abort::Fault(msg)),
+                            progress,
+                        ));
+                    }
+                }
+                MemberKind::Process { lockstep, .. } => {
+                    // A custom process may finish early unless the lockstep waits for
+                    // it; after the run it may end by SIGTERM (we sent it).
+                    let by_sigterm = std::os::unix::process::ExitStatusExt::signal(&status)
+                        == Some(libc::SIGTERM);
+                    if (status.success() && (!lockstep || ended_normally))
+                        || (by_sigterm && roles_done_at.is_some())
+                    {
+                        continue;
+                    }
+                }
+            }
+            let who = match m.kind {
+                MemberKind::Role(r) => r.to_string(),
+                MemberKind::Process { .. } => format!("process `{}`", m.name),
+            };
+            let what = format!(
+                "{who} (pid {}) {} at frame {last_frame}",
+                m.pid,
+                describe_exit(&status)
+            );
+            return Ok(stop_group(
+                &mut group,
+                &exit_waiter,
+                Some(Abort::ChildDied(what)),
+                progress,
+            ));
+        }
+        if group.all_exited() {
+            break None;
+        }
+        // Every role is done: custom processes still running are asked to stop.
+        let roles_alive = group.alive().any(|m| m.role().is_some());
+        if sim_done && !roles_alive && roles_done_at.is_none() {
+            roles_done_at = Some(Instant::now());
+            group.terminate_alive();
+        }
+        if sim_done {
+            let since = *roles_done_at.get_or_insert_with(Instant::now);
+            if since.elapsed() > timeout {
+                let left: Vec<_> = group.alive().map(|m| m.name.clone()).collect();
+                break Some(Abort::ChildDied(format!(
+                    "{} did not exit after the sim finished",
+                    left.join(", ")
+                )));
+            }
+        }
+    };
+    let abort = stop_group(&mut group, &exit_waiter, abort, progress);
+    let _ = bus.node().try_cleanup_dead_nodes();
+    Ok(abort)
+}
+
+/// Stops the group (gently if it ended by itself) and joins the watcher threads.
+pub fn stop_group(
+    group: &mut Group,
+    exit_waiter: &Waiter<'_>,
+    abort: Option<Abort>,
+    progress: Option<indicatif::ProgressBar>,
+) -> Option<Abort> {
+    if let Some(pb) = progress {
+        pb.finish_and_clear();
+    }
+    if abort.is_none() {
+        group.wait_all(exit_waiter, Duration::from_secs(10));
+    }
+    group.stop(exit_waiter, Duration::from_secs(3));
+    group.join_watchers();
+    abort
+}
+
+/// Prints why the run stopped, the summary read back from the recording and the
+/// criteria; true when the run succeeded.
+fn report(scenario: &Scenario, output: &Path, abort: Option<Abort>) -> Result<bool> {
+    if let Some(a) = &abort {
+        match a {
+            Abort::Interrupted => eprintln!("aviary: run interrupted"),
+            other => eprintln!("aviary: run aborted: {other}"),
+        }
+    }
+    // The summary is read back from the recording.
+    let summary = match summarize(output, scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("aviary: no summary: {e}");
+            return Ok(false);
+        }
+    };
+    print_summary(&summary, scenario, output);
+    let failures = summary.failures(scenario);
+    for f in &failures {
+        println!("  FAILED: {f}");
+    }
+    let ok = abort.is_none() && failures.is_empty();
+    println!("result: {}", if ok { "SUCCESS" } else { "FAILURE" });
+    Ok(ok)
+}
+
+fn print_summary(s: &RunSummary, scenario: &Scenario, output: &Path) {
+    println!("== {} ==", scenario.name);
+    for v in &s.vehicles {
+        println!(
+            "  {}: goal {}, min clearance {:.3} m (d_safe {:.3} m), collisions {}, path {:.2} m, mode switches {}",
+            v.name,
+            match v.goal_reached_s {
+                Some(t) => format!("reached at {t:.2} s"),
+                None => format!("NOT reached ({:.2} m away)", v.final_goal_distance),
+            },
+            v.min_clearance,
+            scenario.success.min_clearance,
+            v.collisions,
+            v.path_length,
+            v.mode_switches,
+        );
+    }
+    if let Some(t) = s.mission_time_s() {
+        println!("  mission time: {t:.2} s");
+    }
+    if let Some(st) = &s.stats {
+        let frames = st.frames.max(1) as f64;
+        println!(
+            "  frames: {} ({:.2} s simulated in {:.2} s wall), real-time factor {:.1}x",
+            st.frames,
+            st.sim_ns as f64 * 1e-9,
+            st.wall_ns as f64 * 1e-9,
+            s.real_time_factor().unwrap_or(0.0)
+        );
+        println!(
+            "  per frame: physics {:.1} µs, camera {:.1} µs, publish {:.1} µs, lockstep wait {:.1} µs; control-frame round trip p50 {:.1} µs, p99 {:.1} µs",
+            st.physics_ns as f64 / frames / 1e3,
+            st.camera_ns as f64 / frames / 1e3,
+            st.publish_ns as f64 / frames / 1e3,
+            st.wait_ns as f64 / frames / 1e3,
+            st.sync_p50_ns as f64 / 1e3,
+            st.sync_p99_ns as f64 / 1e3,
+        );
+    }
+    for f in &s.faults {
+        println!("  fault: {f}");
+    }
+    let total: u64 = s.channel_counts.values().sum();
+    println!(
+        "  recording: {} ({} messages, {} channels)",
+        output.display(),
+        total,
+        s.channel_counts.len()
+    );
+}
