@@ -8,14 +8,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cargo build --release --workspace --bins
-cargo test --release --workspace
-
+# Python tools first: the end-to-end tests attach a Python process (PyPI iceoryx2,
+# pinned to the Rust crate's version) and the codegen test imports the generated module.
 venv=target/py-venv
 if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
-"$venv/bin/pip" install --quiet --disable-pip-version-check "mcap==1.6.0" "mcap-ros2-support==0.6.0"
+"$venv/bin/pip" install --quiet --disable-pip-version-check \
+    "iceoryx2==0.10.0" "mcap==1.6.0" "mcap-ros2-support==0.6.0"
+export AVIARY_PYTHON="$PWD/$venv/bin/python"
+export PYTHON="$AVIARY_PYTHON"
+
+cargo build --release --workspace --bins
+cargo test --release --workspace
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 ./target/release/aviary run --run "pycheck-$$" --record "$work/default.mcap"

@@ -7,9 +7,13 @@
 
 mod support;
 
+mod attach;
 mod bad_scenarios;
 mod ch5_cases;
+mod determinism;
 mod kill_child;
 mod late_process;
+mod live_tools;
 mod no_avoidance;
+mod replay_errors;
 mod two_vehicles;

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use aviary_interfaces::bus::run_shm_files;
+use aviary_interfaces::topics::RunName;
 
 use super::scratch::Scratch;
 
@@ -45,14 +46,17 @@ pub fn surviving(children: &[(String, u32)]) -> Vec<String> {
 /// Asserts the run left nothing behind: no process of `children`, no /dev/shm file
 /// with the run's prefix, no `/tmp/aviary/<run>/`.
 pub fn assert_nothing_left(scratch: &Scratch, children: &[(String, u32)], context: &str) {
+    assert_run_left_nothing(&scratch.run_name(), children, context);
+}
+
+/// [`assert_nothing_left`] for any run name (e.g. a replay's).
+pub fn assert_run_left_nothing(run: &RunName, children: &[(String, u32)], context: &str) {
     let procs = surviving(children);
-    let run = scratch.run_name();
-    let shm = run_shm_files(&run);
+    let shm = run_shm_files(run);
     let root = run.root_path();
     let root_exists = Path::new(&root).exists();
     assert!(
         procs.is_empty() && shm.is_empty() && !root_exists,
-        "run `{}` left things behind:\n  processes: {procs:?}\n  /dev/shm files: {shm:?}\n  {root} exists: {root_exists}\n{context}",
-        scratch.run
+        "run `{run}` left things behind:\n  processes: {procs:?}\n  /dev/shm files: {shm:?}\n  {root} exists: {root_exists}\n{context}"
     );
 }

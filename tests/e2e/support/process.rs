@@ -120,13 +120,21 @@ impl Drop for Running {
 impl Running {
     /// `aviary run <scenario> --run <scratch.run> --record <scratch.record>`.
     pub fn start(scenario: &Path, scratch: &Scratch) -> Running {
+        let args: Vec<std::ffi::OsString> = vec![
+            "run".into(),
+            scenario.into(),
+            "--run".into(),
+            scratch.run.clone().into(),
+            "--record".into(),
+            scratch.record.clone().into(),
+        ];
+        Running::spawn(&args, scratch)
+    }
+
+    /// `aviary <args…>` in the scratch directory, output captured, under the watchdog.
+    pub fn spawn<S: AsRef<std::ffi::OsStr>>(args: &[S], scratch: &Scratch) -> Running {
         let mut child = Command::new(aviary_exe())
-            .arg("run")
-            .arg(scenario)
-            .arg("--run")
-            .arg(&scratch.run)
-            .arg("--record")
-            .arg(&scratch.record)
+            .args(args)
             .current_dir(&scratch.dir)
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
@@ -206,6 +214,18 @@ impl Running {
             })
     }
 
+    /// Sends `sig` to `aviary` (e.g. SIGINT, as Ctrl-C does).
+    pub fn signal(&self, sig: i32) {
+        // SAFETY: kill(2) on our own child, not yet reaped (`finish` consumes self).
+        let r = unsafe { libc::kill(self.child.id() as i32, sig) };
+        assert_eq!(
+            r,
+            0,
+            "kill(aviary, {sig}): {}",
+            std::io::Error::last_os_error()
+        );
+    }
+
     /// Waits for `aviary` to exit and collects everything it printed.
     pub fn finish(mut self) -> Outcome {
         let status = self.child.wait().expect("waiting for aviary");
@@ -239,6 +259,30 @@ impl Running {
             stderr,
         }
     }
+}
+
+/// The Python interpreter with the pinned `iceoryx2` package: `$AVIARY_PYTHON`, else
+/// `target/py-venv/bin/python` (what `scripts/test.sh` installs).
+pub fn python() -> PathBuf {
+    let p = std::env::var_os("AVIARY_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo_root().join("target/py-venv/bin/python"));
+    let ok = Command::new(&p)
+        .args(["-c", "import iceoryx2"])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "{} cannot import iceoryx2: run the tests through ./scripts/test.sh (it installs \
+         the pinned iceoryx2==0.10.0 into target/py-venv) or set AVIARY_PYTHON",
+        p.display()
+    );
+    p
+}
+
+/// Runs `aviary <args…>` to its end.
+pub fn aviary<S: AsRef<std::ffi::OsStr>>(args: &[S], scratch: &Scratch) -> Outcome {
+    Running::spawn(args, scratch).finish()
 }
 
 /// Runs a scenario to its end.
