@@ -1,4 +1,5 @@
 #[cfg(feature = "bus")]
 mod bus;
+mod codegen;
 mod scenario;
 mod schema;
