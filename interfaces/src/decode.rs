@@ -181,7 +181,14 @@ mod tests {
 
     #[test]
     fn json_shows_event_text_as_a_string() {
-        let e = Event::new(Header::new(0, 5, 5_000_000, 0), 2, 7, 0.5, "geofence", "left the box");
+        let e = Event::new(
+            Header::new(0, 5, 5_000_000, 0),
+            2,
+            7,
+            0.5,
+            "geofence",
+            "left the box",
+        );
         let j = to_json(Event::schema(), as_bytes(&e)).expect("decodes");
         assert_eq!(j["source"], "geofence");
         assert_eq!(j["text"], "left the box");

@@ -296,7 +296,11 @@ mod tests {
         let s = schedule();
         let mut p = Progress::new(1).with_participants(&["geofence".to_string()]);
         p.recorder = Some(50);
-        assert_eq!(p.slowest_ack(), None, "the participant acknowledged nothing");
+        assert_eq!(
+            p.slowest_ack(),
+            None,
+            "the participant acknowledged nothing"
+        );
         let m = p.missing(&s, 5, Some(40), false).expect("participant due");
         assert_eq!(m.role, Who::Process("geofence".into()));
         p.participants[0] = Some(40);

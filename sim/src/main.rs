@@ -125,6 +125,13 @@ fn run() -> Result<()> {
 
     let timeout = Duration::from_secs_f64(sc.lockstep.timeout_s);
     let mut progress = Progress::new(n).with_participants(t.participants());
+    // Who publishes each vehicle's commands (named in rejections).
+    let command_source: Vec<String> = (0..n)
+        .map(|v| {
+            sc.granted(&format!("v{v}/command"))
+                .map_or_else(|| Role::Control.name().to_string(), |p| p.name.clone())
+        })
+        .collect();
     // Outputs handed over to custom processes blame them when late.
     for v in 0..n {
         for (i, what) in ["perception", "reference", "command"].iter().enumerate() {
@@ -363,7 +370,7 @@ fn run() -> Result<()> {
                         stamp,
                         event_kind::FAULT,
                         0.0,
-                        "control",
+                        command_source[i].as_str(),
                         &text,
                     ))?;
                 }

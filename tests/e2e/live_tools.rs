@@ -15,7 +15,7 @@ fn rates(line: &str) -> (f64, f64) {
             .unwrap_or_else(|| panic!("no `{unit}` in `{line}`"));
         line[..at]
             .trim_end()
-            .rsplit(|c: char| c == ' ' || c == ',')
+            .rsplit([' ', ','])
             .next()
             .and_then(|n| n.parse().ok())
             .unwrap_or_else(|| panic!("no number before `{unit}` in `{line}`"))

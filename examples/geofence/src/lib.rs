@@ -102,7 +102,11 @@ mod tests {
     fn distance_is_zero_inside_and_euclidean_outside() {
         let f = fence();
         assert_eq!(f.distance_outside([0.0, 0.0, 1.0]), 0.0);
-        assert_eq!(f.distance_outside([1.0, 1.0, 2.0]), 0.0, "boundary is inside");
+        assert_eq!(
+            f.distance_outside([1.0, 1.0, 2.0]),
+            0.0,
+            "boundary is inside"
+        );
         assert!((f.distance_outside([4.0, 0.0, 1.0]) - 3.0).abs() < 1e-12);
         // Corner region: distance to the corner (1, 1, 2).
         assert!((f.distance_outside([4.0, 5.0, 2.0]) - 5.0).abs() < 1e-12);
@@ -117,7 +121,11 @@ mod tests {
             Some(Transition::Left { distance: 0.5 })
         );
         assert_eq!(m.update(0, [2.0, 0.0, 1.0]), None, "still outside");
-        assert_eq!(m.update(1, [0.0, 0.0, 1.0]), None, "vehicles are independent");
+        assert_eq!(
+            m.update(1, [0.0, 0.0, 1.0]),
+            None,
+            "vehicles are independent"
+        );
         assert_eq!(m.update(0, [0.5, 0.0, 1.0]), Some(Transition::Reentered));
         assert_eq!(m.update(0, [f64::NAN, 0.0, 1.0]), None);
         assert_eq!(m.update(7, [9.0, 9.0, 9.0]), None, "unknown vehicle");

@@ -21,7 +21,9 @@ pub enum BusError {
          read-only otherwise"
     )]
     PublisherSlotTaken { topic: String, slots: usize },
-    #[error("no topic `{topic}` in this run (is the run live? `aviary topic list` shows its topics)")]
+    #[error(
+        "no topic `{topic}` in this run (is the run live? `aviary topic list` shows its topics)"
+    )]
     NoSuchTopic { topic: String },
     #[error("message on `{topic}` is {len} elements, above the topic maximum {max}")]
     TooLarge {

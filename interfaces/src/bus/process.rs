@@ -6,11 +6,11 @@ use std::time::Duration;
 
 use iceoryx2::prelude::*;
 
-use super::{waitset, Bus, BusError, Listener, Subscriber, WaitOutcome, Waiter};
+use super::{waitset, Bus, BusError, Listener, Publisher, Subscriber, WaitOutcome, Waiter};
 use crate::msgs::Clock;
 use crate::roles::Role;
 use crate::scenario::Scenario;
-use crate::topics::{RunName, Topics};
+use crate::topics::{RunName, Topic, Topics};
 
 /// Arguments the supervisor passes to every role process:
 /// `--run NAME --scenario PATH [--output PATH]`.
@@ -95,6 +95,20 @@ impl ProcessContext {
             bus,
             role,
         })
+    }
+
+    /// The publisher of one of this role's outputs, or `None` when the scenario hands
+    /// `topic` over to a custom process (`publish = ["v0/command"]`): then that process
+    /// publishes it and this role must not.
+    pub fn owned_publisher<T>(&self, topic: &Topic<T>) -> Result<Option<Publisher<T>>, BusError>
+    where
+        T: crate::msgs::Stamped + std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    {
+        let rel = topic.channel.trim_start_matches('/');
+        match self.scenario.granted(rel) {
+            Some(_) => Ok(None),
+            None => self.bus.publisher(topic).map(Some),
+        }
     }
 
     /// Tells the supervisor this process has created all its ports (call after every

@@ -130,26 +130,63 @@ fn custom_processes_are_validated_with_field_and_line() {
     assert_eq!(s.processes.len(), 1);
     assert_eq!(s.grants("v0/events"), 1);
     let cases = [
-        ("name = \"geofence\"", "name = \"Geo Fence\"", "process[0].name", "[a-z0-9_-]"),
-        ("name = \"geofence\"", "name = \"planning\"", "process[0].name", "built-in"),
-        ("command = \"aviary-geofence\"", "command = \" \"", "process[0].command", "empty"),
-        ("\"v0/state\"]", "\"v3/state\"]", "process[0].subscribe[1]", "no topic `v3/state`"),
-        ("publish = [\"v0/events\"]", "publish = [\"clock\"]", "process[0].publish[0]", "cannot be granted"),
-        ("lockstep = true", "lockstep = true\nenv = { AVIARY_RUN = \"x\" }", "process[0].env", "AVIARY_"),
+        (
+            "name = \"geofence\"",
+            "name = \"Geo Fence\"",
+            "process[0].name",
+            "[a-z0-9_-]",
+        ),
+        (
+            "name = \"geofence\"",
+            "name = \"planning\"",
+            "process[0].name",
+            "built-in",
+        ),
+        (
+            "command = \"aviary-geofence\"",
+            "command = \" \"",
+            "process[0].command",
+            "empty",
+        ),
+        (
+            "\"v0/state\"]",
+            "\"v3/state\"]",
+            "process[0].subscribe[1]",
+            "no topic `v3/state`",
+        ),
+        (
+            "publish = [\"v0/events\"]",
+            "publish = [\"clock\"]",
+            "process[0].publish[0]",
+            "cannot be granted",
+        ),
+        (
+            "lockstep = true",
+            "lockstep = true\nenv = { AVIARY_RUN = \"x\" }",
+            "process[0].env",
+            "AVIARY_",
+        ),
     ];
     for (from, to, field, why) in cases {
         let text = format!("{base}\n{}", ok.replacen(from, to, 1));
         let msg = error_of(&text).to_string();
         let line = line_of(&text, to.lines().last().unwrap_or(to));
         assert!(msg.contains(&format!("`{field}`")), "{msg}");
-        assert!(msg.contains(&format!("t.toml:{line}:")), "line {line}: {msg}");
+        assert!(
+            msg.contains(&format!("t.toml:{line}:")),
+            "line {line}: {msg}"
+        );
         assert!(msg.contains(why), "{msg}");
     }
     // Two owners of one vehicle's command; a duplicate name.
     let twice = format!(
         "{base}\n[[process]]\nname = \"a\"\ncommand = \"x\"\npublish = [\"v0/command\"]\n[[process]]\nname = \"b\"\ncommand = \"x\"\npublish = [\"v0/command\"]\n"
     );
-    assert!(error_of(&twice).to_string().contains("more than one process"));
+    assert!(error_of(&twice)
+        .to_string()
+        .contains("more than one process"));
     let dup = format!("{base}\n{ok}\n{ok}");
-    assert!(error_of(&dup).to_string().contains("duplicate process `geofence`"));
+    assert!(error_of(&dup)
+        .to_string()
+        .contains("duplicate process `geofence`"));
 }

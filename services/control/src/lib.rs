@@ -11,14 +11,18 @@
 //!   kinematics.rs    VehicleKinematics, ReferencePoint (the inputs)
 //!   smc_flatness.rs  step(): σ, a_cmd, thrust, R_des  (ControlOutput)
 //!   flatness.rs      a_cmd + ψ_r → z_B,des → R_des
+//!   node.rs          ControlNode: a scenario's control role per frame (state +
+//!                    reference in, AttitudeThrust out), no IPC
 //! tests/             closed loop with the aviary-sim dynamics
 //! ```
 
 pub mod flatness;
 pub mod kinematics;
+pub mod node;
 pub mod smc_flatness;
 pub mod smc_params;
 
 pub use kinematics::{ReferencePoint, VehicleKinematics};
+pub use node::{ControlNode, ControlNodeError};
 pub use smc_flatness::{step, ControlOutput};
 pub use smc_params::{SmcParams, SmcParamsError};

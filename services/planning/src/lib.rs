@@ -14,6 +14,8 @@
 //! switching_rules     R1, R2, guard predicates
 //! ch5_params          Ch5Params (thesis names, ch. 5 defaults) + validation
 //! reactive_ch5        Ch5State, step(): mode machine and planner step
+//! node                PlanningNode: a scenario's planning role per frame (state +
+//!                     perception in, reference + mode-switch event out), no IPC
 //! ```
 //!
 //! ```
@@ -33,6 +35,7 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod ch5_params;
+pub mod node;
 pub mod obstacle_avoidance;
 pub mod pure_pursuit;
 pub mod reactive_ch5;
@@ -41,6 +44,7 @@ pub mod steering_map;
 pub mod switching_rules;
 
 pub use ch5_params::{Ch5Params, Ch5ParamsError, DistanceSource, YawMode};
+pub use node::{PlanningNode, PlanningNodeError, PlanningOutput, PlanningStepError};
 pub use obstacle_avoidance::{saturation, sliding_variable, AvoidancePlane};
 pub use pure_pursuit::{desired_speed, goal_error, pure_pursuit_rate};
 pub use reactive_ch5::{

@@ -11,7 +11,7 @@ use aviary_interfaces::bus::{
     exit_on_error, waitset, ProcessContext, Subscriber, WaitOutcome, Waiter,
 };
 use aviary_interfaces::msgs::{
-    event_kind, CloudHeader, Event, Header, Point, Ack, Stamped, RUN_LEVEL,
+    event_kind, Ack, CloudHeader, Event, Header, Point, Stamped, RUN_LEVEL,
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schema::{ros2msg_text, Schema};

@@ -26,15 +26,8 @@ fn run() -> Result<()> {
         .map(|v| ctx.bus.subscriber(&t.state(v)))
         .collect::<Result<Vec<_>, _>>()?;
     // A vehicle whose perception is granted to a custom process is its business.
-    let mine: Vec<bool> = (0..n)
-        .map(|v| ctx.scenario.granted(&format!("v{v}/perception")).is_none())
-        .collect();
     let mut out = (0..n)
-        .map(|v| {
-            mine[v as usize]
-                .then(|| ctx.bus.publisher(&t.perception(v)))
-                .transpose()
-        })
+        .map(|v| ctx.owned_publisher(&t.perception(v)))
         .collect::<Result<Vec<_>, _>>()?;
 
     let mut params = Vec::new();

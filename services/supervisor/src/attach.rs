@@ -59,4 +59,3 @@ pub fn with_attached(base: &Scenario, attach: &Path) -> Result<Scenario> {
         anyhow::anyhow!("invalid attach file: {e}")
     })
 }
-

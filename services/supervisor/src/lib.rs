@@ -6,6 +6,7 @@ pub mod group;
 pub mod manifest;
 pub mod recording;
 pub mod replay;
+pub mod resim;
 pub mod run;
 pub mod summary;
 pub mod topic;

@@ -9,6 +9,7 @@ use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::RunName;
 use aviary_supervisor::attach::with_attached;
 use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
+use aviary_supervisor::resim::{resim, ResimArgs};
 use aviary_supervisor::run::{run_scenario, RunRequest};
 use aviary_supervisor::topic::{topic, TopicCmd};
 use clap::{Parser, Subcommand};
@@ -54,6 +55,9 @@ enum Cmd {
     Check { scenario: PathBuf },
     /// Publish a recording back onto the typed topics of a run namespace.
     Replay(ReplayArgs),
+    /// Re-run one service against a recording's inputs and diff its outputs with the
+    /// recorded ones, frame by frame (exit 0: identical, 1: divergence, 2: bad input).
+    Resim(ResimArgs),
     /// Inspect the topics of live runs.
     Topic {
         #[command(subcommand)]
@@ -108,6 +112,20 @@ fn main() -> ExitCode {
             Err(e) => {
                 eprintln!("aviary: error: {e:#}");
                 ExitCode::from(1)
+            }
+        },
+        Cmd::Resim(args) => match resim(&args) {
+            Ok(report) => {
+                print!("{report}");
+                if report.identical() {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::from(1)
+                }
+            }
+            Err(e) => {
+                eprintln!("aviary resim: {e}");
+                ExitCode::from(2)
             }
         },
         Cmd::Topic { cmd } => match topic(&cmd) {
@@ -208,4 +226,3 @@ fn unreachable_run() -> RunName {
     // "run" is always a valid name.
     RunName::new("run").expect("valid literal")
 }
-

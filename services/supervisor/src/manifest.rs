@@ -43,8 +43,7 @@ impl RunManifest {
         };
         let path = run.manifest_path();
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("creating {}", dir.display()))?;
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         let text = toml::to_string(&m).context("serialising the run manifest")?;
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;

@@ -116,12 +116,11 @@ impl Recording {
         }
         let meta = meta.ok_or_else(|| RecordingError::NoMetadata { path: p.clone() })?;
         let scenario_text = meta.get("scenario_toml").cloned().unwrap_or_default();
-        let scenario =
-            Scenario::from_toml_str(&scenario_text, &format!("{p} (recorded scenario)"))
-                .map_err(|source| RecordingError::Scenario {
-                    path: p.clone(),
-                    source,
-                })?;
+        let scenario = Scenario::from_toml_str(&scenario_text, &format!("{p} (recorded scenario)"))
+            .map_err(|source| RecordingError::Scenario {
+                path: p.clone(),
+                source,
+            })?;
 
         let mut checked: BTreeMap<u16, Option<RelativeTopic>> = BTreeMap::new();
         let mut messages = Vec::new();
@@ -164,13 +163,13 @@ impl Recording {
         t: &RelativeTopic,
         scenario: &Scenario,
     ) -> Result<(), RecordingError> {
-        let recorded = ch
-            .metadata
-            .get("aviary.layout_hash")
-            .ok_or_else(|| RecordingError::NoLayout {
-                path: p.to_string(),
-                channel: ch.topic.clone(),
-            })?;
+        let recorded =
+            ch.metadata
+                .get("aviary.layout_hash")
+                .ok_or_else(|| RecordingError::NoLayout {
+                    path: p.to_string(),
+                    channel: ch.topic.clone(),
+                })?;
         let current = format!("{:016x}", expected_layout(t.kind));
         if *recorded != current {
             return Err(RecordingError::LayoutChanged {

@@ -17,10 +17,10 @@ use aviary_interfaces::topics::{RunName, Topic, TopicKind, Topics};
 use aviary_interfaces::zero_copy::{from_bytes, PlainOldDataWithoutPadding, ZeroCopySend};
 use aviary_recorder::decode_cdr;
 
+use crate::attach::with_attached;
 use crate::group::{describe_exit, exit_event_name, process_launch, Group, MemberKind};
 use crate::manifest::RunManifest;
 use crate::recording::{RecordedMessage, Recording};
-use crate::attach::with_attached;
 use crate::run::{stop_group, write_run_scenario, Abort};
 
 /// `aviary replay` arguments.
@@ -137,9 +137,10 @@ fn cloud(bus: &Bus, topic: &Topic<aviary_interfaces::topics::Cloud>) -> Result<S
             .get(hsize + 4..hsize + 4 + n * psize)
             .with_context(malformed)?;
         points.clear();
-        points.extend(raw.chunks_exact(psize).filter_map(|c| {
-            from_bytes::<Point>(c).map(|p| [p.x, p.y, p.z])
-        }));
+        points.extend(
+            raw.chunks_exact(psize)
+                .filter_map(|c| from_bytes::<Point>(c).map(|p| [p.x, p.y, p.z])),
+        );
         p.publish_verbatim(header, &points)?;
         Ok(())
     }))
@@ -156,10 +157,7 @@ fn sinks(
     let mut out = BTreeMap::new();
     for ch in channels {
         let rel = ch.trim_start_matches('/');
-        if scenario.granted(rel).is_some()
-            && !rel.ends_with("/events")
-            && rel != "events"
-        {
+        if scenario.granted(rel).is_some() && !rel.ends_with("/events") && rel != "events" {
             eprintln!("aviary: not replaying `{rel}`: granted to an attached process");
             continue;
         }
@@ -231,7 +229,12 @@ pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
             "--loop cannot be combined with lockstep participants (their frames would go back)",
         ));
     }
-    if participants && !rec.messages.iter().any(|m| m.topic.kind == TopicKind::Clock) {
+    if participants
+        && !rec
+            .messages
+            .iter()
+            .any(|m| m.topic.kind == TopicKind::Clock)
+    {
         return Err(bad(
             "the attached lockstep participants need the clock: add `clock` to --topics",
         ));
@@ -264,8 +267,11 @@ fn generated_replay_name() -> RunName {
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_micros() as u64)
         .unwrap_or(0);
-    RunName::new(&format!("replay{:x}", (t ^ u64::from(std::process::id())) & 0xff_ffff))
-        .unwrap_or_else(|_| unreachable!("replay names are [a-z0-9]"))
+    RunName::new(&format!(
+        "replay{:x}",
+        (t ^ u64::from(std::process::id())) & 0xff_ffff
+    ))
+    .unwrap_or_else(|_| unreachable!("replay names are [a-z0-9]"))
 }
 
 fn play(

@@ -229,7 +229,10 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                     event_kind::GOAL_REACHED | event_kind::COLLISION | event_kind::MODE_SWITCH
                 );
                 // Events of custom processes are shown too (they are why one attaches).
-                let custom = !matches!(e.source_str().as_str(), "sim" | "sensing" | "planning" | "control");
+                let custom = !matches!(
+                    e.source_str().as_str(),
+                    "sim" | "sensing" | "planning" | "control"
+                );
                 if builtin || custom {
                     let line = format!(
                         "aviary: [t={:7.2} s] {}{}",

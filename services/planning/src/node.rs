@@ -1,0 +1,447 @@
+//! The planning node: the per-frame logic of the planning process, with no IPC in it,
+//! so the process (`main.rs`) and re-simulation against a recording (`aviary resim`)
+//! run the same code.
+//!
+//! For every vehicle it joins the state of each planning frame k (the trigger) with the
+//! perception of the last camera frame ≤ k ([`StepJoin`]), steps the ch5 reactive
+//! generator ([`step`]: rules R1/R2, pure pursuit eq. `equ:ch5:u_pp` or the
+//! avoidance law eq. `equ:ch5:navigationLaw3D`, reference model eq. `equ:ch5:model3D`)
+//! and builds the messages the process publishes: the [`TrajectoryReference`]
+//! (p_r, v_r, a_r, ψ_r) stamped with the trigger's frame and sim time, and a
+//! `MODE_SWITCH` [`Event`] when the mode changed. Header `seq` is left 0 (the bus fills
+//! it).
+//!
+//! ```
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! use aviary_interfaces::scenario::Scenario;
+//! use aviary_planning::node::PlanningNode;
+//!
+//! let text = include_str!("../../../sim/scenarios/default.toml");
+//! let scenario = Scenario::from_toml_str(text, "default.toml")?;
+//! let mut node = PlanningNode::new(&scenario)?;
+//! // node.push_state(0, state); node.push_perception(0, perception);
+//! while let Some(out) = node.next_output(0)? {
+//!     let _reference = out.reference; // publish
+//! }
+//! # Ok(()) }
+//! ```
+
+use aviary_interfaces::math::Vec3;
+use aviary_interfaces::msgs::{
+    event_kind, Event, Header, Perception, State, TrajectoryReference, MODE_OBSTACLE_AVOIDANCE,
+    MODE_PURE_PURSUIT,
+};
+use aviary_interfaces::scenario::{ReactiveCh5Config, Scenario, StrategyConfig};
+use aviary_interfaces::schedule::{Schedule, StepJoin};
+
+use crate::ch5_params::{Ch5Params, Ch5ParamsError, YawMode};
+use crate::reactive_ch5::{step, Ch5InitError, Ch5State, Mode, ObstacleObservation, PlannerInput};
+
+/// `Event::source` of the planner's mode-switch events.
+pub const EVENT_SOURCE: &str = "planning";
+
+/// Why [`PlanningNode::new`] failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanningNodeError {
+    /// The scenario's `[strategy]` gives invalid planner parameters.
+    #[error("strategy parameters: {0}")]
+    Params(#[from] Ch5ParamsError),
+}
+
+/// A vehicle index outside the scenario (the error of [`PlanningNode::push_state`] and
+/// [`PlanningNode::push_perception`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("vehicle {vehicle} is not in the scenario ({vehicles} vehicle(s))")]
+pub struct UnknownVehicle {
+    /// The index given.
+    pub vehicle: usize,
+    /// Vehicles in the scenario.
+    pub vehicles: usize,
+}
+
+/// Why [`PlanningNode::next_output`] failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanningStepError {
+    /// See [`UnknownVehicle`].
+    #[error(transparent)]
+    UnknownVehicle(#[from] UnknownVehicle),
+    /// The planner could not start from the vehicle's first state (non-finite state).
+    #[error("vehicle {vehicle}: planner init: {source}")]
+    Init {
+        /// Vehicle index.
+        vehicle: usize,
+        /// What [`Ch5State::new`] said.
+        source: Ch5InitError,
+    },
+}
+
+/// What one planning step of one vehicle publishes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanningOutput {
+    /// p_r, v_r, a_r, ψ_r at the step's frame (on `/v<i>/reference`).
+    pub reference: TrajectoryReference,
+    /// A `MODE_SWITCH` event (`code` = new mode, `value` = old mode) when the mode changed
+    /// at this step (on `/v<i>/events`).
+    pub mode_switch: Option<Event>,
+}
+
+/// The planner parameters of a `reactive_ch5` strategy table (thesis ch5 names;
+/// unlisted fields keep the [`Ch5Params`] defaults). Not validated.
+pub fn ch5_params(cfg: &ReactiveCh5Config) -> Ch5Params {
+    Ch5Params {
+        v_bar: cfg.v_bar,
+        omega_max: cfg.omega_max,
+        c_v: cfg.c_v,
+        mu: cfg.mu,
+        d0: cfg.d0,
+        c: cfg.c,
+        delta: cfg.delta,
+        gamma: cfg.gamma,
+        epsilon: cfg.epsilon,
+        epsilon_bar: cfg.epsilon_bar,
+        r1_tolerance: cfg.c_tolerance,
+        avoidance_enabled: cfg.avoidance,
+        yaw: match cfg.yaw_deg {
+            Some(deg) => YawMode::Fixed(deg.to_radians()),
+            None => YawMode::AlignWithHeading,
+        },
+        ..Ch5Params::default()
+    }
+}
+
+/// `TrajectoryReference::mode` of a planner mode.
+pub fn mode_code(m: Mode) -> u32 {
+    match m {
+        Mode::ObstacleAvoidance => MODE_OBSTACLE_AVOIDANCE,
+        _ => MODE_PURE_PURSUIT,
+    }
+}
+
+/// The planning role of a whole scenario: parameters, goals and, per vehicle, the
+/// planner state (created at the vehicle's first planning frame) and the input join.
+/// Everything a step depends on is in here, so the same inputs give the same outputs,
+/// bit for bit.
+#[derive(Debug, Clone)]
+pub struct PlanningNode {
+    params: Ch5Params,
+    goals: Vec<Vec3>,
+    planners: Vec<Option<Ch5State>>,
+    joins: Vec<StepJoin<State, Perception>>,
+    /// Planner step [s]: planning period × frame length.
+    dt: f64,
+}
+
+impl PlanningNode {
+    /// The node of `scenario` (its `[strategy]`, vehicle goals, rates); validates the
+    /// planner parameters.
+    pub fn new(scenario: &Scenario) -> Result<Self, PlanningNodeError> {
+        let schedule = Schedule::new(scenario);
+        let StrategyConfig::ReactiveCh5(cfg) = &scenario.strategy;
+        let params = ch5_params(cfg);
+        params.validate()?;
+        let n = scenario.vehicles.len();
+        Ok(PlanningNode {
+            params,
+            goals: scenario
+                .vehicles
+                .iter()
+                .map(|v| Vec3::from(v.goal))
+                .collect(),
+            planners: vec![None; n],
+            joins: (0..n)
+                .map(|v| StepJoin::new(schedule.planning_period, schedule.camera_period(v)))
+                .collect(),
+            dt: schedule.planning_period as f64 * scenario.dt(),
+        })
+    }
+
+    /// Planner parameters in use.
+    pub fn params(&self) -> &Ch5Params {
+        &self.params
+    }
+
+    /// Number of vehicles.
+    pub fn vehicles(&self) -> usize {
+        self.joins.len()
+    }
+
+    /// Planner step [s].
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    fn check(&self, v: usize) -> Result<(), UnknownVehicle> {
+        if v < self.joins.len() {
+            Ok(())
+        } else {
+            Err(UnknownVehicle {
+                vehicle: v,
+                vehicles: self.joins.len(),
+            })
+        }
+    }
+
+    /// A state of vehicle `v` (in frame order); only planning frames trigger a step.
+    pub fn push_state(&mut self, v: usize, state: State) -> Result<(), UnknownVehicle> {
+        self.check(v)?;
+        self.joins[v].push_trigger(state.header.frame, state);
+        Ok(())
+    }
+
+    /// A perception of vehicle `v` (in frame order).
+    pub fn push_perception(
+        &mut self,
+        v: usize,
+        perception: Perception,
+    ) -> Result<(), UnknownVehicle> {
+        self.check(v)?;
+        self.joins[v].push_input(perception.header.frame, perception);
+        Ok(())
+    }
+
+    /// Runs vehicle `v`'s next due step, if its inputs are there: `None` while the
+    /// oldest pending planning frame still waits for its perception. Call until `None`.
+    pub fn next_output(&mut self, v: usize) -> Result<Option<PlanningOutput>, PlanningStepError> {
+        self.check(v)?;
+        let Some((k, s, p)) = self.joins[v].next_step() else {
+            return Ok(None);
+        };
+        let goal = self.goals[v];
+        let params = &self.params;
+        let planner = match &mut self.planners[v] {
+            Some(pl) => pl,
+            slot => slot.insert(
+                Ch5State::new(s.position(), s.velocity(), goal, params)
+                    .map_err(|source| PlanningStepError::Init { vehicle: v, source })?,
+            ),
+        };
+        let obstacle = (p.obstacle_seen != 0).then(|| ObstacleObservation {
+            distance: p.distance,
+            distance_rate: p.distance_rate,
+            nearest_point: Vec3::from(p.nearest_point),
+            safe_direction: Vec3::from(p.safe_direction),
+        });
+        let out = step(
+            planner,
+            params,
+            &PlannerInput {
+                goal,
+                dt: self.dt,
+                obstacle,
+            },
+        );
+        let header = Header::new(v as u32, k, s.header.stamp_ns, 0);
+        let reference = TrajectoryReference {
+            header,
+            position: out.position.into(),
+            velocity: out.velocity.into(),
+            acceleration: out.acceleration.into(),
+            yaw: out.yaw,
+            yaw_rate: 0.0,
+            mode: mode_code(out.mode),
+            pad: 0,
+        };
+        let mode_switch = out.switch.map(|sw| {
+            let text = format!(
+                "vehicle {v}: {:?} -> {:?} ({:?}) at d = {:.3} m",
+                sw.from, sw.to, sw.reason, out.distance
+            );
+            Event::new(
+                header,
+                event_kind::MODE_SWITCH,
+                mode_code(sw.to),
+                f64::from(mode_code(sw.from)),
+                EVENT_SOURCE,
+                &text,
+            )
+        });
+        Ok(Some(PlanningOutput {
+            reference,
+            mode_switch,
+        }))
+    }
+
+    /// Runs every due step of vehicle `v` (see [`next_output`](Self::next_output)),
+    /// handing each output to `out`; returns how many ran.
+    pub fn step(
+        &mut self,
+        v: usize,
+        out: &mut impl FnMut(PlanningOutput),
+    ) -> Result<usize, PlanningStepError> {
+        let mut n = 0;
+        while let Some(o) = self.next_output(v)? {
+            out(o);
+            n += 1;
+        }
+        Ok(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DEFAULT: &str = include_str!("../../../sim/scenarios/default.toml");
+
+    fn scenario() -> Scenario {
+        Scenario::from_toml_str(DEFAULT, "default.toml").expect("the shipped default is valid")
+    }
+
+    /// A vehicle flying along +y from the scenario start, one state per state frame.
+    fn state(sc: &Scenario, frame: u64) -> State {
+        let t = frame as f64 * sc.dt();
+        let start = sc.vehicles[0].start;
+        State {
+            header: Header::new(0, frame, Schedule::new(sc).stamp_ns(frame), 0),
+            position: [start[0], start[1] + 0.4 * t, start[2]],
+            velocity: [0.0, 0.4, 0.0],
+            attitude: [1.0, 0.0, 0.0, 0.0],
+            clearance: f64::INFINITY,
+            ..Default::default()
+        }
+    }
+
+    /// The sphere ahead, seen from the state of `frame`.
+    fn perception(sc: &Scenario, frame: u64) -> Perception {
+        let s = state(sc, frame);
+        let nearest = [0.0, 3.5, 2.0];
+        let d = (0..3)
+            .map(|i| (s.position[i] - nearest[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        Perception {
+            header: Header::new(0, frame, s.header.stamp_ns, 0),
+            distance: d,
+            distance_rate: -0.4,
+            nearest_point: nearest,
+            safe_direction: [0.0, 2.0, -1.0],
+            cloud_points: 100,
+            obstacle_seen: 1,
+        }
+    }
+
+    /// Feeds frames 0..=last as the processes publish them (states every state
+    /// period, perceptions every camera period) and collects every output.
+    fn fly(sc: &Scenario, last: u64) -> Vec<PlanningOutput> {
+        let sch = Schedule::new(sc);
+        let mut node = PlanningNode::new(sc).expect("valid strategy");
+        let mut outs = Vec::new();
+        for f in 0..=last {
+            if Schedule::due(sch.state_period, f) {
+                node.push_state(0, state(sc, f)).expect("vehicle 0");
+            }
+            if Schedule::due(sch.camera_period(0), f) {
+                node.push_perception(0, perception(sc, f))
+                    .expect("vehicle 0");
+            }
+            node.step(0, &mut |o| outs.push(o)).expect("step");
+        }
+        outs
+    }
+
+    #[test]
+    fn outputs_appear_exactly_at_planning_frames_with_the_trigger_stamp() {
+        let sc = scenario();
+        let sch = Schedule::new(&sc);
+        let last = 400;
+        let outs = fly(&sc, last);
+        let frames: Vec<u64> = outs.iter().map(|o| o.reference.header.frame).collect();
+        let expected: Vec<u64> = (0..=last)
+            .filter(|f| Schedule::due(sch.planning_period, *f))
+            .collect();
+        assert_eq!(frames, expected);
+        for o in &outs {
+            let h = o.reference.header;
+            assert_eq!(
+                h.stamp_ns,
+                sch.stamp_ns(h.frame),
+                "stamp of the trigger state"
+            );
+            assert_eq!((h.vehicle, h.seq, h.frame_id), (0, 0, 0));
+        }
+        assert_eq!(
+            outs[0].reference.position, sc.vehicles[0].start,
+            "p_r(0) = p(0)"
+        );
+    }
+
+    #[test]
+    fn a_step_waits_for_the_perception_of_its_last_camera_frame() {
+        let sc = scenario();
+        let mut node = PlanningNode::new(&sc).expect("valid strategy");
+        node.push_state(0, state(&sc, 0)).expect("vehicle 0");
+        node.push_state(0, state(&sc, 10)).expect("vehicle 0");
+        assert_eq!(node.next_output(0), Ok(None), "no perception yet");
+        node.push_perception(0, perception(&sc, 0))
+            .expect("vehicle 0");
+        let mut frames = Vec::new();
+        node.step(0, &mut |o| frames.push(o.reference.header.frame))
+            .expect("step");
+        assert_eq!(frames, [0, 10]);
+    }
+
+    #[test]
+    fn mode_switches_become_events_with_the_reference_header() {
+        let sc = scenario();
+        let outs = fly(&sc, 9000);
+        let switches: Vec<_> = outs
+            .iter()
+            .filter_map(|o| o.mode_switch.map(|e| (o, e)))
+            .collect();
+        assert!(!switches.is_empty(), "the sphere ahead triggers R1");
+        let (o, e) = switches[0];
+        assert_eq!(e.header, o.reference.header);
+        assert_eq!(e.kind, event_kind::MODE_SWITCH);
+        assert_eq!(e.source_str(), EVENT_SOURCE);
+        assert_eq!(e.code, MODE_OBSTACLE_AVOIDANCE);
+        assert_eq!(e.value, f64::from(MODE_PURE_PURSUIT));
+        assert_eq!(o.reference.mode, MODE_OBSTACLE_AVOIDANCE);
+    }
+
+    #[test]
+    fn the_same_inputs_give_bit_identical_outputs() {
+        let sc = scenario();
+        let a = fly(&sc, 3000);
+        let b = fly(&sc, 3000);
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(
+                aviary_interfaces::zero_copy::as_bytes(&x.reference),
+                aviary_interfaces::zero_copy::as_bytes(&y.reference)
+            );
+            assert_eq!(
+                x.mode_switch
+                    .map(|e| aviary_interfaces::zero_copy::as_bytes(&e).to_vec()),
+                y.mode_switch
+                    .map(|e| aviary_interfaces::zero_copy::as_bytes(&e).to_vec())
+            );
+        }
+    }
+
+    #[test]
+    fn unknown_vehicles_and_bad_parameters_are_errors() {
+        let sc = scenario();
+        let mut node = PlanningNode::new(&sc).expect("valid strategy");
+        let err = UnknownVehicle {
+            vehicle: 1,
+            vehicles: 1,
+        };
+        assert_eq!(node.push_state(1, state(&sc, 0)), Err(err));
+        assert_eq!(
+            node.next_output(1),
+            Err(PlanningStepError::UnknownVehicle(err))
+        );
+
+        let mut bad = sc.clone();
+        let StrategyConfig::ReactiveCh5(cfg) = &mut bad.strategy;
+        cfg.v_bar = -1.0;
+        match PlanningNode::new(&bad) {
+            Err(PlanningNodeError::Params(Ch5ParamsError::Invalid { field, .. })) => {
+                assert_eq!(field, "v_bar")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
