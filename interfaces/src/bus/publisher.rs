@@ -45,14 +45,7 @@ where
     /// Publishes `msg` (its `header.seq` is overwritten) and notifies listeners.
     pub fn publish(&mut self, mut msg: T) -> Result<(), BusError> {
         msg.header_mut().seq = self.seq;
-        self.seq += 1;
-        self.inner
-            .send_copy(msg)
-            .map_err(|e| BusError::port("send", &self.name, format!("{e:?}")))?;
-        self.notifier
-            .notify()
-            .map_err(|e| BusError::port("notify", &self.name, format!("{e:?}")))?;
-        Ok(())
+        self.publish_verbatim(msg)
     }
 
     /// Publishes `msg` as it is, `header.seq` included (replay of a recording), and
