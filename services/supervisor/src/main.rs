@@ -116,7 +116,7 @@ fn main() -> ExitCode {
         },
         Cmd::Resim(args) => match resim(&args) {
             Ok(report) => {
-                print!("{report}");
+                out(format_args!("{report}"));
                 if report.identical() {
                     ExitCode::SUCCESS
                 } else {
@@ -130,6 +130,8 @@ fn main() -> ExitCode {
         },
         Cmd::Topic { cmd } => match topic(&cmd) {
             Ok(()) => ExitCode::SUCCESS,
+            // `aviary topic echo … | head`: the reader is done, so are we.
+            Err(e) if broken_pipe(&e) => ExitCode::SUCCESS,
             Err(e) => {
                 eprintln!("aviary: error: {e:#}");
                 ExitCode::from(2)
@@ -137,9 +139,9 @@ fn main() -> ExitCode {
         },
         Cmd::Interfaces { python, json } => {
             if python {
-                print!("{}", aviary_interfaces::codegen::python_module());
+                out(format_args!("{}", aviary_interfaces::codegen::python_module()));
             } else if json {
-                println!("{}", aviary_interfaces::codegen::json_schemas());
+                out(format_args!("{}\n", aviary_interfaces::codegen::json_schemas()));
             } else {
                 eprintln!("aviary: choose --python or --json");
                 return ExitCode::from(2);
@@ -201,6 +203,19 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// Writes to stdout; a closed pipe (`| head`) is not an error of ours.
+fn out(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_fmt(args);
+}
+
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 fn default_scenario() -> PathBuf {
