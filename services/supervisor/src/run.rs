@@ -109,7 +109,10 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
     let clock = bus.subscriber(&topics.clock())?;
 
     let ws = waitset()?;
-    let mut listeners = vec![&ready, &child_exit, run_events.listener(), clock.listener()];
+    // Not the clock's listener: the supervisor only needs the latest frame for its
+    // progress line, read on every wake-up (at least every 250 ms); waking it on each
+    // of thousands of clock frames would take CPU from the lockstep chain.
+    let mut listeners = vec![&ready, &child_exit, run_events.listener()];
     listeners.extend(vehicle_events.iter().map(|s| s.listener()));
     let waiter = Waiter::new(&ws, listeners)?;
     let exit_ws = waitset()?;
