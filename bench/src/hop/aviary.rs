@@ -11,7 +11,7 @@ use aviary_interfaces::bus::{
     waitset, Bus, CloudPublisher, CloudSubscriber, Listener, Publisher, Subscriber, WaitOutcome,
     Waiter,
 };
-use aviary_interfaces::msgs::Clock;
+use aviary_interfaces::msgs::{Clock, Point};
 use aviary_interfaces::topics::{RunName, Topics};
 
 use super::endpoint::{Endpoint, Side, Spec, TIMEOUT};
@@ -20,9 +20,9 @@ enum Tx {
     Clock(Publisher<Clock>),
     Cloud {
         publisher: CloudPublisher,
-        /// The producer's cloud (as the sim holds its ray-cast points); each send
-        /// stamps its probe points and copies it into a loaned sample.
-        points: Vec<[f32; 3]>,
+        /// Points per cloud; each send generates them straight into the loaned
+        /// sample (`publish_from_fn`), the same producer work as the bare variant.
+        points: usize,
     },
 }
 
@@ -84,7 +84,7 @@ impl Tx {
             Payload::Clock => Tx::Clock(bus.publisher(&topics.clock())?),
             Payload::Cloud { points } => Tx::Cloud {
                 publisher: bus.cloud_publisher(&topics.cloud(0))?,
-                points: (0..points).map(|i| payload::point(i, 0)).collect(),
+                points,
             },
         })
     }
@@ -101,8 +101,10 @@ impl Endpoint for AviaryEndpoint<'_> {
         match &mut self.tx {
             Tx::Clock(p) => p.publish(payload::clock(id))?,
             Tx::Cloud { publisher, points } => {
-                payload::stamp_probes(points, id);
-                publisher.publish(payload::cloud_header(id, points.len()), points)?;
+                publisher.publish_from_fn(payload::cloud_header(id, *points), *points, |i| {
+                    let [x, y, z] = payload::point(i, id);
+                    Point { x, y, z }
+                })?;
             }
         }
         Ok(())

@@ -74,23 +74,45 @@ impl CloudPublisher {
         header: CloudHeader,
         points: &[[f32; 3]],
     ) -> Result<(), BusError> {
-        if points.len() > self.max {
+        self.send_from_fn(header, points.len(), |i| {
+            let [x, y, z] = points[i];
+            Point { x, y, z }
+        })
+    }
+
+    /// Publishes `len` points produced by `point(i)` straight into the loaned shared
+    /// memory — no intermediate buffer, for producers that generate their points —
+    /// under `header` (`header.header.seq` is set).
+    pub fn publish_from_fn(
+        &mut self,
+        mut header: CloudHeader,
+        len: usize,
+        point: impl FnMut(usize) -> Point,
+    ) -> Result<(), BusError> {
+        header.header.seq = self.seq;
+        self.send_from_fn(header, len, point)
+    }
+
+    fn send_from_fn(
+        &mut self,
+        header: CloudHeader,
+        len: usize,
+        point: impl FnMut(usize) -> Point,
+    ) -> Result<(), BusError> {
+        if len > self.max {
             return Err(BusError::TooLarge {
                 topic: self.name.clone(),
-                len: points.len(),
+                len,
                 max: self.max,
             });
         }
         self.seq = header.header.seq + 1;
         let mut sample = self
             .inner
-            .loan_slice_uninit(points.len())
+            .loan_slice_uninit(len)
             .map_err(|e| BusError::port("loan", &self.name, format!("{e:?}")))?;
         *sample.user_header_mut() = header;
-        let sample = sample.write_from_fn(|i| {
-            let [x, y, z] = points[i];
-            Point { x, y, z }
-        });
+        let sample = sample.write_from_fn(point);
         sample
             .send()
             .map_err(|e| BusError::port("send", &self.name, format!("{e:?}")))?;
