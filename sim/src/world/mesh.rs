@@ -1,19 +1,22 @@
-//! A triangle-mesh obstacle: a parry `TriMesh` (with its own BVH) plus whether it is a
-//! closed solid or an open shell.
+//! A triangle-mesh obstacle: a parry `TriMesh` (with its own BVH, for point queries),
+//! the ray-cast BVH ([`MeshBvh`]), and whether it is a closed solid or an open shell.
 
 use std::collections::HashMap;
 
 use aviary_interfaces::math::{Point3, Vec3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::partitioning::BvhNode;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation};
 use parry3d_f64::shape::{TriMesh, TriMeshBuilderError, TriMeshFlags};
 
-use super::ray::{self, PreparedRay};
+use super::mesh_bvh::MeshBvh;
+use super::ray::PreparedRay;
 
 /// A validated mesh obstacle.
 pub(crate) struct MeshObstacle {
     mesh: TriMesh,
+    /// The ray-cast BVH (parry's serves the point queries); boxed to keep
+    /// `Primitive` (an enum over all obstacle kinds) small.
+    rays: Box<MeshBvh>,
     /// Closed and consistently wound (stored outward): it has an inside.
     solid: bool,
 }
@@ -40,8 +43,9 @@ impl MeshObstacle {
         } else {
             TriMeshFlags::empty()
         };
+        let rays = Box::new(MeshBvh::new(vertices, &indices));
         let mesh = TriMesh::with_flags(points, indices, flags)?;
-        Ok(Self { mesh, solid })
+        Ok(Self { mesh, rays, solid })
     }
 
     /// Bounding box [m], world.
@@ -66,7 +70,7 @@ impl MeshObstacle {
         self.solid && self.mesh.contains_local_point(p)
     }
 
-    /// Nearest hit distance [m] below `max_t`, through the mesh's own BVH.
+    /// Nearest hit distance [m] below `max_t`, through the ray-cast BVH.
     ///
     /// Solid meshes use solid semantics: when the first surface met is a back face the
     /// origin is inside, and the hit is at t = 0. Shells report the first crossing.
@@ -84,23 +88,7 @@ impl MeshObstacle {
 
     /// The first triangle crossing below `max_t`: (t, front face?).
     fn first_crossing(&self, ray: &PreparedRay, max_t: f64) -> Option<(f64, bool)> {
-        let vertices = self.mesh.vertices();
-        let indices = self.mesh.indices();
-        let (_, hit) = self.mesh.bvh().find_best(
-            max_t,
-            |node: &BvhNode, _| ray::aabb_entry(ray, &node.mins().coords, &node.maxs().coords),
-            |leaf, best| {
-                let [a, b, c] = indices[leaf as usize];
-                ray::triangle(
-                    ray,
-                    &vertices[a as usize].coords,
-                    &vertices[b as usize].coords,
-                    &vertices[c as usize].coords,
-                    best,
-                )
-            },
-        )?;
-        Some(hit)
+        self.rays.first_crossing(ray, max_t)
     }
 
     fn origin_in_aabb(&self, ray: &PreparedRay) -> bool {

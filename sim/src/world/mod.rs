@@ -10,6 +10,7 @@
 
 mod depth_camera;
 mod mesh;
+mod mesh_bvh;
 mod obstacle;
 mod primitive;
 mod ray;

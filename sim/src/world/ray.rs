@@ -177,8 +177,9 @@ pub(crate) fn z_cylinder(
 /// Ray vs triangle (Möller–Trumbore, two-sided).
 ///
 /// Returns (t, front) where `front` is true when the ray hits the side the
-/// counter-clockwise normal (b − a) × (c − a) points to.
-#[inline]
+/// counter-clockwise normal (b − a) × (c − a) points to. (The casts use
+/// [`triangle_edges`]; this form is the tests' brute-force reference.)
+#[cfg(test)]
 pub(crate) fn triangle(
     ray: &PreparedRay,
     a: &Vec3,
@@ -186,9 +187,20 @@ pub(crate) fn triangle(
     c: &Vec3,
     max_t: f64,
 ) -> Option<(f64, bool)> {
-    let e1 = b - a;
-    let e2 = c - a;
-    let pvec = ray.dir.cross(&e2);
+    triangle_edges(ray, a, &(b - a), &(c - a), max_t)
+}
+
+/// Ray vs triangle (a, a + e1, a + e2): [`triangle`] with the edges e1 = b − a and
+/// e2 = c − a precomputed (the same result, bit for bit).
+#[inline(always)]
+pub(crate) fn triangle_edges(
+    ray: &PreparedRay,
+    a: &Vec3,
+    e1: &Vec3,
+    e2: &Vec3,
+    max_t: f64,
+) -> Option<(f64, bool)> {
+    let pvec = ray.dir.cross(e2);
     let det = e1.dot(&pvec);
     if det == 0.0 {
         return None;
@@ -199,7 +211,7 @@ pub(crate) fn triangle(
     if !(0.0..=1.0).contains(&u) {
         return None;
     }
-    let qvec = tvec.cross(&e1);
+    let qvec = tvec.cross(e1);
     let v = ray.dir.dot(&qvec) * inv_det;
     if v < 0.0 || u + v > 1.0 {
         return None;
