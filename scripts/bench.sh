@@ -35,9 +35,11 @@ echo "== 3. whole stack =="
 "$bench" rtf "${quick[@]}"
 "$bench" recorder "${quick[@]}"
 echo "== 4. criterion: camera, physics, laws =="
+# `--bench '*'`: only the criterion targets (`--benches` would also run every unit-test
+# harness in release).
 if [ ${#quick[@]} -gt 0 ]; then
     # Criterion's test mode: every benchmark runs once.
-    cargo bench --workspace --benches -- --test
+    cargo bench --workspace --bench '*' -- --test
 else
-    cargo bench --workspace --benches
+    cargo bench --workspace --bench '*'
 fi
