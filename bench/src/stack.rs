@@ -346,23 +346,35 @@ pub fn recorder(configs: &[(u32, u32, f64)]) -> Result<Vec<RecorderPoint>> {
 
 pub fn print_recorder(points: &[RecorderPoint]) {
     println!(
-        "{:<18} {:>12} {:>10} {:>12} {:>10} {:>8} {:>6}",
-        "camera", "cloud MB/s*", "RTF", "ingest MB/s", "MCAP MB", "ratio", "gaps"
+        "{:<18} {:>12} {:>10} {:>12} {:>10} {:>8} {:>6} {:>9} {:>9}",
+        "camera",
+        "cloud MB/s*",
+        "RTF",
+        "ingest MB/s",
+        "MCAP MB",
+        "ratio",
+        "gaps",
+        "ray-cast",
+        "waiting"
     );
     for p in points {
         let r = &p.record;
+        let share = |ns: u64| 100.0 * ns as f64 / r.stats.wall_ns.max(1) as f64;
         println!(
-            "{:<18} {:>12.1} {:>9.1}x {:>12.1} {:>10.1} {:>7.1}x {:>6}",
+            "{:<18} {:>12.1} {:>9.1}x {:>12.1} {:>10.1} {:>7.1}x {:>6} {:>8.0}% {:>8.0}%",
             p.label,
             p.cloud_mb_s_sim,
             r.rtf(),
             r.ingest_mb_s(),
             r.file_bytes as f64 / 1e6,
             r.total_bytes() as f64 / r.file_bytes.max(1) as f64,
-            r.gaps
+            r.gaps,
+            share(r.stats.camera_ns),
+            share(r.stats.wait_ns),
         );
     }
     println!("  * bounded cloud payload per simulated second (the upper bound; the camera returns fewer points where rays miss)");
+    println!("  ray-cast / waiting: share of the sim's wall time spent ray casting / blocked on the other processes (sensing, planning, control, the recorder's acknowledgements)");
 }
 
 #[cfg(test)]
