@@ -190,6 +190,66 @@ impl<T: Clone, I: Clone> StepJoin<T, I> {
     }
 }
 
+/// A vehicle index outside the scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("vehicle {vehicle} is not in the scenario ({vehicles} vehicle(s))")]
+pub struct UnknownVehicle {
+    /// The index given.
+    pub vehicle: usize,
+    /// Vehicles in the scenario.
+    pub vehicles: usize,
+}
+
+/// One [`StepJoin`] per vehicle, addressed by a checked vehicle index: the pairing
+/// every per-vehicle service node does (trigger state + input of its last due frame).
+#[derive(Debug, Clone)]
+pub struct VehicleJoins<T, I> {
+    joins: Vec<StepJoin<T, I>>,
+}
+
+impl<T: Clone, I: Clone> VehicleJoins<T, I> {
+    /// Vehicle `v`'s join is `join(v)`, for `vehicles` vehicles.
+    pub fn new(vehicles: usize, join: impl FnMut(usize) -> StepJoin<T, I>) -> Self {
+        VehicleJoins {
+            joins: (0..vehicles).map(join).collect(),
+        }
+    }
+
+    /// Number of vehicles.
+    pub fn len(&self) -> usize {
+        self.joins.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.joins.is_empty()
+    }
+
+    fn get(&mut self, v: usize) -> Result<&mut StepJoin<T, I>, UnknownVehicle> {
+        let vehicles = self.joins.len();
+        self.joins.get_mut(v).ok_or(UnknownVehicle {
+            vehicle: v,
+            vehicles,
+        })
+    }
+
+    /// The trigger (state) of vehicle `v` at `frame` (frames in order).
+    pub fn push_trigger(&mut self, v: usize, frame: u64, item: T) -> Result<(), UnknownVehicle> {
+        self.get(v)?.push_trigger(frame, item);
+        Ok(())
+    }
+
+    /// An input of vehicle `v` at `frame` (frames in order).
+    pub fn push_input(&mut self, v: usize, frame: u64, item: I) -> Result<(), UnknownVehicle> {
+        self.get(v)?.push_input(frame, item);
+        Ok(())
+    }
+
+    /// Vehicle `v`'s next due step `(frame, trigger, input)`, once its input is there.
+    pub fn next_step(&mut self, v: usize) -> Result<Option<(u64, T, I)>, UnknownVehicle> {
+        Ok(self.get(v)?.next_step())
+    }
+}
+
 #[cfg(test)]
 mod join_tests {
     use super::*;

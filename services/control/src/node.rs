@@ -27,7 +27,7 @@
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{quat_to_array, AttitudeThrust, Header, State, TrajectoryReference};
 use aviary_interfaces::scenario::{ControlConfig, Scenario, SmcFlatnessConfig, VehicleConfig};
-use aviary_interfaces::schedule::{Schedule, StepJoin};
+use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
 use aviary_sim::scene::preset_params;
 
 use crate::kinematics::{ReferencePoint, VehicleKinematics};
@@ -51,15 +51,7 @@ pub enum ControlNodeError {
     },
 }
 
-/// A vehicle index outside the scenario (the error of the [`ControlNode`] methods).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("vehicle {vehicle} is not in the scenario ({vehicles} vehicle(s))")]
-pub struct UnknownVehicle {
-    /// The index given.
-    pub vehicle: usize,
-    /// Vehicles in the scenario.
-    pub vehicles: usize,
-}
+pub use aviary_interfaces::schedule::UnknownVehicle;
 
 /// The tracking-controller parameters of one vehicle: the thesis gains of the
 /// scenario's `[control]` table (K₁ = C1, K₂ = C2, μ), the mass and maximum thrust of
@@ -81,7 +73,7 @@ pub fn smc_params(gains: &SmcFlatnessConfig, vehicle: &VehicleConfig) -> SmcPara
 #[derive(Debug, Clone)]
 pub struct ControlNode {
     params: Vec<SmcParams>,
-    joins: Vec<StepJoin<State, TrajectoryReference>>,
+    joins: VehicleJoins<State, TrajectoryReference>,
 }
 
 impl ControlNode {
@@ -103,10 +95,9 @@ impl ControlNode {
                     })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let joins = params
-            .iter()
-            .map(|_| StepJoin::new(schedule.control_period, schedule.planning_period))
-            .collect();
+        let joins = VehicleJoins::new(params.len(), |_| {
+            StepJoin::new(schedule.control_period, schedule.planning_period)
+        });
         Ok(ControlNode { params, joins })
     }
 
@@ -120,22 +111,9 @@ impl ControlNode {
         self.joins.len()
     }
 
-    fn check(&self, v: usize) -> Result<(), UnknownVehicle> {
-        if v < self.joins.len() {
-            Ok(())
-        } else {
-            Err(UnknownVehicle {
-                vehicle: v,
-                vehicles: self.joins.len(),
-            })
-        }
-    }
-
     /// A state of vehicle `v` (in frame order); only control frames trigger a step.
     pub fn push_state(&mut self, v: usize, state: State) -> Result<(), UnknownVehicle> {
-        self.check(v)?;
-        self.joins[v].push_trigger(state.header.frame, state);
-        Ok(())
+        self.joins.push_trigger(v, state.header.frame, state)
     }
 
     /// A reference of vehicle `v` (in frame order).
@@ -144,17 +122,14 @@ impl ControlNode {
         v: usize,
         reference: TrajectoryReference,
     ) -> Result<(), UnknownVehicle> {
-        self.check(v)?;
-        self.joins[v].push_input(reference.header.frame, reference);
-        Ok(())
+        self.joins.push_input(v, reference.header.frame, reference)
     }
 
     /// The command of vehicle `v`'s next due step, if its inputs are there: `None` while
     /// the oldest pending control frame still waits for its reference. Call until
     /// `None`.
     pub fn next_output(&mut self, v: usize) -> Result<Option<AttitudeThrust>, UnknownVehicle> {
-        self.check(v)?;
-        let Some((k, s, r)) = self.joins[v].next_step() else {
+        let Some((k, s, r)) = self.joins.next_step(v)? else {
             return Ok(None);
         };
         let out = step(

@@ -32,7 +32,7 @@ use aviary_interfaces::msgs::{
     MODE_PURE_PURSUIT,
 };
 use aviary_interfaces::scenario::{ReactiveCh5Config, Scenario, StrategyConfig};
-use aviary_interfaces::schedule::{Schedule, StepJoin};
+use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
 
 use crate::ch5_params::{Ch5Params, Ch5ParamsError, YawMode};
 use crate::reactive_ch5::{step, Ch5InitError, Ch5State, Mode, ObstacleObservation, PlannerInput};
@@ -49,16 +49,7 @@ pub enum PlanningNodeError {
     Params(#[from] Ch5ParamsError),
 }
 
-/// A vehicle index outside the scenario (the error of [`PlanningNode::push_state`] and
-/// [`PlanningNode::push_perception`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-#[error("vehicle {vehicle} is not in the scenario ({vehicles} vehicle(s))")]
-pub struct UnknownVehicle {
-    /// The index given.
-    pub vehicle: usize,
-    /// Vehicles in the scenario.
-    pub vehicles: usize,
-}
+pub use aviary_interfaces::schedule::UnknownVehicle;
 
 /// Why [`PlanningNode::next_output`] failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -128,7 +119,7 @@ pub struct PlanningNode {
     params: Ch5Params,
     goals: Vec<Vec3>,
     planners: Vec<Option<Ch5State>>,
-    joins: Vec<StepJoin<State, Perception>>,
+    joins: VehicleJoins<State, Perception>,
     /// Planner step [s]: planning period × frame length.
     dt: f64,
 }
@@ -150,9 +141,9 @@ impl PlanningNode {
                 .map(|v| Vec3::from(v.goal))
                 .collect(),
             planners: vec![None; n],
-            joins: (0..n)
-                .map(|v| StepJoin::new(schedule.planning_period, schedule.camera_period(v)))
-                .collect(),
+            joins: VehicleJoins::new(n, |v| {
+                StepJoin::new(schedule.planning_period, schedule.camera_period(v))
+            }),
             dt: schedule.planning_period as f64 * scenario.dt(),
         })
     }
@@ -172,22 +163,9 @@ impl PlanningNode {
         self.dt
     }
 
-    fn check(&self, v: usize) -> Result<(), UnknownVehicle> {
-        if v < self.joins.len() {
-            Ok(())
-        } else {
-            Err(UnknownVehicle {
-                vehicle: v,
-                vehicles: self.joins.len(),
-            })
-        }
-    }
-
     /// A state of vehicle `v` (in frame order); only planning frames trigger a step.
     pub fn push_state(&mut self, v: usize, state: State) -> Result<(), UnknownVehicle> {
-        self.check(v)?;
-        self.joins[v].push_trigger(state.header.frame, state);
-        Ok(())
+        self.joins.push_trigger(v, state.header.frame, state)
     }
 
     /// A perception of vehicle `v` (in frame order).
@@ -196,16 +174,14 @@ impl PlanningNode {
         v: usize,
         perception: Perception,
     ) -> Result<(), UnknownVehicle> {
-        self.check(v)?;
-        self.joins[v].push_input(perception.header.frame, perception);
-        Ok(())
+        self.joins
+            .push_input(v, perception.header.frame, perception)
     }
 
     /// Runs vehicle `v`'s next due step, if its inputs are there: `None` while the
     /// oldest pending planning frame still waits for its perception. Call until `None`.
     pub fn next_output(&mut self, v: usize) -> Result<Option<PlanningOutput>, PlanningStepError> {
-        self.check(v)?;
-        let Some((k, s, p)) = self.joins[v].next_step() else {
+        let Some((k, s, p)) = self.joins.next_step(v)? else {
             return Ok(None);
         };
         let goal = self.goals[v];

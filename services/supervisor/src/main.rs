@@ -139,9 +139,15 @@ fn main() -> ExitCode {
         },
         Cmd::Interfaces { python, json } => {
             if python {
-                out(format_args!("{}", aviary_interfaces::codegen::python_module()));
+                out(format_args!(
+                    "{}",
+                    aviary_interfaces::codegen::python_module()
+                ));
             } else if json {
-                out(format_args!("{}\n", aviary_interfaces::codegen::json_schemas()));
+                out(format_args!(
+                    "{}\n",
+                    aviary_interfaces::codegen::json_schemas()
+                ));
             } else {
                 eprintln!("aviary: choose --python or --json");
                 return ExitCode::from(2);
