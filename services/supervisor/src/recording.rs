@@ -96,6 +96,21 @@ pub fn expected_layout(kind: TopicKind) -> u64 {
     }
 }
 
+/// Name of the metadata record the recorder writes (run, seed, scenario_toml, …).
+pub const RUN_METADATA: &str = "aviary.run";
+
+/// The recording's [`RUN_METADATA`] record, if it has one.
+pub fn run_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, mcap::McapError> {
+    for rec in mcap::read::LinearReader::new(bytes)? {
+        if let mcap::records::Record::Metadata(m) = rec? {
+            if m.name == RUN_METADATA {
+                return Ok(Some(m.metadata));
+            }
+        }
+    }
+    Ok(None)
+}
+
 impl Recording {
     /// Reads `path`; `keep(channel)` selects the channels whose messages are kept
     /// (layouts are checked for every kept channel).
@@ -106,15 +121,9 @@ impl Recording {
             message,
         };
         let bytes = std::fs::read(path).map_err(|e| read_err(e.to_string()))?;
-        let mut meta = None;
-        for rec in mcap::read::LinearReader::new(&bytes).map_err(|e| read_err(e.to_string()))? {
-            if let mcap::records::Record::Metadata(m) = rec.map_err(|e| read_err(e.to_string()))? {
-                if m.name == "aviary.run" {
-                    meta = Some(m.metadata);
-                }
-            }
-        }
-        let meta = meta.ok_or_else(|| RecordingError::NoMetadata { path: p.clone() })?;
+        let meta = run_metadata(&bytes)
+            .map_err(|e| read_err(e.to_string()))?
+            .ok_or_else(|| RecordingError::NoMetadata { path: p.clone() })?;
         let scenario_text = meta.get("scenario_toml").cloned().unwrap_or_default();
         let scenario = Scenario::from_toml_str(&scenario_text, &format!("{p} (recorded scenario)"))
             .map_err(|source| RecordingError::Scenario {

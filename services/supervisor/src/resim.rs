@@ -33,8 +33,8 @@ mod overrides;
 pub use field_diff::{diff_fields, FieldDiff, FieldValue};
 pub use overrides::{apply_overrides, OverrideError, SetOverride};
 
-/// Name of the recorder's run metadata record.
-const RUN_METADATA: &str = "aviary.run";
+use crate::recording::RUN_METADATA;
+
 /// Key of the recorded scenario text in [`RUN_METADATA`].
 const SCENARIO_KEY: &str = "scenario_toml";
 /// Leaf fields never compared: the bus fills them.
@@ -574,20 +574,14 @@ fn decode<T: PlainOldDataWithoutPadding + Schema>(
 
 /// The `aviary.run` metadata of the recording.
 fn run_metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, String>, ResimError> {
-    let mcap_err = |source| ResimError::Mcap {
-        path: path.to_path_buf(),
-        source,
-    };
-    for rec in mcap::read::LinearReader::new(bytes).map_err(mcap_err)? {
-        if let mcap::records::Record::Metadata(m) = rec.map_err(mcap_err)? {
-            if m.name == RUN_METADATA {
-                return Ok(m.metadata);
-            }
-        }
-    }
-    Err(ResimError::NoScenario {
-        path: path.to_path_buf(),
-    })
+    crate::recording::run_metadata(bytes)
+        .map_err(|source| ResimError::Mcap {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .ok_or_else(|| ResimError::NoScenario {
+            path: path.to_path_buf(),
+        })
 }
 
 /// What the recording holds for this resim.
