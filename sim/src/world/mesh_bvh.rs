@@ -1,17 +1,19 @@
-//! The ray-cast BVH of a triangle mesh: 4-wide nodes with f32 boxes, so that one node
-//! visit tests four children with packed single-precision min/max (plain SSE2 on
-//! x86-64, no target features needed), and leaves of up to [`MAX_LEAF`] triangles
-//! stored in traversal order with their edges precomputed.
+//! The ray-cast BVHs: [`Bvh4`], 4-wide nodes with f32 boxes, so that one node visit
+//! tests four children with packed single-precision min/max (plain SSE2 on x86-64, no
+//! target features needed), and leaves of up to [`MAX_LEAF`] items stored in traversal
+//! order. It serves each mesh ([`MeshBvh`], triangles with their edges precomputed)
+//! and the world's top level over its obstacles (`World::cast_prepared`).
 //!
 //! parry's `TriMesh` BVH (binary, f64, one triangle per leaf) still serves the point
 //! queries; rays spend most of their time in the mesh traversal (a camera inside a
 //! tunnel enters every ring's box on its way to the wall), where this one is 1.4–1.8×
 //! faster on the benchmark scene's tunnel (`cargo bench -p aviary-sim --bench camera`).
 //!
-//! **Exactness.** Triangles are intersected in f64 with the original ray
-//! ([`ray::triangle_edges`]), so a hit's distance is bit for bit the brute-force one.
+//! **Exactness.** Triangles (and, at the world's top level, the obstacles' own closed
+//! forms) are intersected in f64 with the original ray ([`ray::triangle_edges`]), so a
+//! hit's distance is bit for bit the brute-force one.
 //! Boxes only cull, and are conservative: the traversal starts at the ray's entry into
-//! the root box (so the f32 origin is within the mesh's radius R of the box centre),
+//! the root box (so the f32 origin is within the root box's radius R of the box centre),
 //! boxes are stored relative to that centre, rounded outward and padded by
 //! `2⁻¹⁸ R`, ~8× the worst f32 error of the origin, the direction and the slab
 //! arithmetic over a path of length ≤ 2√3 R; a NaN slab (ray exactly in a slab
@@ -21,7 +23,7 @@ use aviary_interfaces::math::Vec3;
 
 use super::ray::{self, PreparedRay};
 
-/// Largest number of triangles in a leaf.
+/// Largest number of items (triangles, obstacles) in a leaf.
 const MAX_LEAF: usize = 4;
 /// SAH bins per axis.
 const BINS: usize = 12;
@@ -54,10 +56,14 @@ struct Node4 {
     count: [u32; 4],
 }
 
-/// The BVH of one mesh (immutable once built).
-pub(crate) struct MeshBvh {
+/// A 4-wide BVH with f32 boxes over items given by their f64 boxes (triangles of a
+/// mesh, or the world's obstacles): it only culls, the caller's leaf test decides.
+/// Immutable once built.
+pub(crate) struct Bvh4 {
     nodes: Vec<Node4>,
-    tris: Vec<Tri>,
+    /// The item (index into the boxes given to [`Bvh4::new`]) at each leaf slot, in
+    /// leaf order: leaf children cover contiguous slot ranges.
+    order: Vec<u32>,
     /// Root box [m], world, padded like the f32 boxes (so that no ray lies in its
     /// faces: a NaN slab in the f64 entry test would cull wrongly).
     root_mins: Vec3,
@@ -66,62 +72,69 @@ pub(crate) struct MeshBvh {
     center: Vec3,
 }
 
-impl MeshBvh {
-    /// Builds over `triangles` (indices into `vertices`, already validated).
-    pub fn new(vertices: &[Vec3], triangles: &[[u32; 3]]) -> Self {
-        let mut items: Vec<Item> = triangles
+impl Bvh4 {
+    /// Builds over `boxes` (min, max corners [m], world, finite).
+    pub fn new(boxes: &[(Vec3, Vec3)]) -> Self {
+        let mut items: Vec<Item> = boxes
             .iter()
             .enumerate()
-            .map(|(i, t)| {
-                let [a, b, c] = t.map(|k| vertices[k as usize]);
-                let (mins, maxs) = (a.inf(&b).inf(&c), a.sup(&b).sup(&c));
-                Item {
-                    mins,
-                    maxs,
-                    centroid: (mins + maxs) * 0.5,
-                    index: i as u32,
-                }
+            .map(|(i, &(mins, maxs))| Item {
+                mins,
+                maxs,
+                centroid: (mins + maxs) * 0.5,
+                index: i as u32,
             })
             .collect();
-        let mut binary = vec![bounds(&items)];
-        if !items.is_empty() {
-            split(&mut binary, 0, &mut items, 0, 0);
+        if items.is_empty() {
+            return Bvh4 {
+                nodes: Vec::new(),
+                order: Vec::new(),
+                root_mins: Vec3::zeros(),
+                root_maxs: Vec3::zeros(),
+                center: Vec3::zeros(),
+            };
         }
+        let mut binary = vec![bounds(&items)];
+        split(&mut binary, 0, &mut items, 0, 0);
         let (root_mins, root_maxs) = (binary[0].mins, binary[0].maxs);
         let center = (root_mins + root_maxs) * 0.5;
         let radius = ((root_maxs - root_mins) * 0.5).norm();
         let pad = radius * 2f64.powi(-18) + 1e-9;
         let mut nodes = Vec::with_capacity(binary.len() / 2 + 1);
-        if !items.is_empty() {
-            let frame = Frame { center, pad };
-            collapse(&binary, &mut nodes, &frame, &[&binary[0]]);
-        }
-        let tris = items
-            .iter()
-            .map(|it| {
-                let [a, b, c] = triangles[it.index as usize].map(|k| vertices[k as usize]);
-                Tri {
-                    a,
-                    e1: b - a,
-                    e2: c - a,
-                }
-            })
-            .collect();
-        MeshBvh {
+        let frame = Frame { center, pad };
+        collapse(&binary, &mut nodes, &frame, &[&binary[0]]);
+        Bvh4 {
             nodes,
-            tris,
+            order: items.iter().map(|it| it.index).collect(),
             root_mins: root_mins.add_scalar(-pad),
             root_maxs: root_maxs.add_scalar(pad),
             center,
         }
     }
 
-    /// The first triangle crossing below `max_t`: (t, front face?), exactly as the
-    /// brute-force minimum of [`ray::triangle`] over all triangles (ties aside).
-    pub fn first_crossing(&self, ray: &PreparedRay, max_t: f64) -> Option<(f64, bool)> {
+    /// The item at each leaf slot (see [`Bvh4::closest`]).
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// The closest hit below `max_t`: `leaf(slot, best)` tests the item at leaf slot
+    /// `slot` (`self.order()[slot]`) and returns its hit (t, data) only when
+    /// t < `best`; leaves are visited nearest box first and `best` shrinks with every
+    /// hit. The result is the minimum over every item of `leaf`'s t (ties: the first
+    /// one found), as a brute-force loop would find it.
+    #[inline(always)]
+    pub fn closest<T>(
+        &self,
+        ray: &PreparedRay,
+        max_t: f64,
+        mut leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
+    ) -> Option<(f64, T)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
         let t_root = ray::aabb_entry(ray, &self.root_mins, &self.root_maxs);
         // `aabb_entry` says f64::MAX on a miss.
-        if self.nodes.is_empty() || t_root == f64::MAX || t_root >= max_t {
+        if t_root == f64::MAX || t_root >= max_t {
             return None;
         }
         // Boxes are culled from the root entry point, relative to the centre.
@@ -174,8 +187,8 @@ impl MeshBvh {
                     continue;
                 }
                 let first = node.first[c] as usize;
-                for tri in &self.tris[first..first + count as usize] {
-                    if let Some(h) = ray::triangle_edges(ray, &tri.a, &tri.e1, &tri.e2, best) {
+                for slot in first..first + count as usize {
+                    if let Some(h) = leaf(slot, best) {
                         best = h.0;
                         best32 = bound(best);
                         hit = Some(h);
@@ -198,6 +211,49 @@ impl MeshBvh {
                 },
             }
         }
+    }
+}
+
+/// The ray-cast BVH of one mesh (immutable once built).
+pub(crate) struct MeshBvh {
+    bvh: Bvh4,
+    /// The triangles in the BVH's leaf order.
+    tris: Vec<Tri>,
+}
+
+impl MeshBvh {
+    /// Builds over `triangles` (indices into `vertices`, already validated).
+    pub fn new(vertices: &[Vec3], triangles: &[[u32; 3]]) -> Self {
+        let boxes: Vec<(Vec3, Vec3)> = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| vertices[k as usize]);
+                (a.inf(&b).inf(&c), a.sup(&b).sup(&c))
+            })
+            .collect();
+        let bvh = Bvh4::new(&boxes);
+        let tris = bvh
+            .order()
+            .iter()
+            .map(|&i| {
+                let [a, b, c] = triangles[i as usize].map(|k| vertices[k as usize]);
+                Tri {
+                    a,
+                    e1: b - a,
+                    e2: c - a,
+                }
+            })
+            .collect();
+        MeshBvh { bvh, tris }
+    }
+
+    /// The first triangle crossing below `max_t`: (t, front face?), exactly as the
+    /// brute-force minimum of [`ray::triangle`] over all triangles (ties aside).
+    pub fn first_crossing(&self, ray: &PreparedRay, max_t: f64) -> Option<(f64, bool)> {
+        self.bvh.closest(ray, max_t, |slot, best| {
+            let tri = &self.tris[slot];
+            ray::triangle_edges(ray, &tri.a, &tri.e1, &tri.e2, best)
+        })
     }
 }
 

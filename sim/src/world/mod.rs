@@ -1,7 +1,8 @@
 //! World geometry, collisions and ray-cast sensors (pure).
 //!
 //! - [`ObstacleShape`]: raw obstacle descriptions and their validation.
-//! - [`World`]: obstacles under one top-level parry BVH; signed distance
+//! - [`World`]: obstacles under one top-level parry BVH (point queries) and a 4-wide
+//!   f32-box BVH (rays); signed distance
 //!   ([`World::nearest`]), [`World::contains`], [`World::clearance`],
 //!   [`World::collides_sphere`] and [`World::cast_ray`].
 //! - [`DepthCamera`]: a pinhole depth camera producing sensor-frame point clouds.

@@ -6,9 +6,10 @@ use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 use parry3d_f64::shape::TriMeshBuilderError;
 
+use super::mesh_bvh::Bvh4;
 use super::obstacle::{ObstacleError, ObstacleShape};
 use super::primitive::Primitive;
-use super::ray::{self, PreparedRay};
+use super::ray::PreparedRay;
 
 /// Why [`World::new`] refused its obstacles.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -56,11 +57,15 @@ pub struct Nearest {
 /// Static obstacles, world frame ENU. Immutable once built; all queries take `&self`.
 ///
 /// Analytic primitives (spheres, yawed boxes, z-cylinders) and meshes sit under one
-/// top-level parry [`Bvh`] over their AABBs; each mesh keeps its own parry BVH.
+/// top-level parry [`Bvh`] over their AABBs for the point queries, and under a 4-wide
+/// f32-box BVH ([`Bvh4`]) over the same AABBs for rays; each mesh keeps its own parry
+/// BVH and its own ray BVH.
 pub struct World {
     obstacles: Vec<ObstacleShape>,
     primitives: Vec<Primitive>,
     bvh: Bvh,
+    /// Ray-cast BVH over the obstacles' AABBs (exact f64 hits, f32 culling only).
+    rays: Bvh4,
 }
 
 impl World {
@@ -85,10 +90,16 @@ impl World {
             .collect::<Result<Vec<_>, _>>()?;
         let aabbs: Vec<Aabb> = primitives.iter().map(Primitive::aabb).collect();
         let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &aabbs);
+        let boxes: Vec<(Vec3, Vec3)> = aabbs
+            .iter()
+            .map(|b| (b.mins.coords, b.maxs.coords))
+            .collect();
+        let rays = Bvh4::new(&boxes);
         Ok(World {
             obstacles,
             primitives,
             bvh,
+            rays,
         })
     }
 
@@ -193,12 +204,13 @@ impl World {
             prim.cast_ray(ray, max_t).map(|t| (h, t))
         });
         let bound = hinted.map_or(max_t, |(_, t)| t);
-        let found = self.bvh.find_best(
-            bound,
-            |node: &BvhNode, _| ray::aabb_entry(ray, &node.mins().coords, &node.maxs().coords),
-            |leaf, best| self.primitives[leaf as usize].cast_ray(ray, best),
-        );
-        found.or(hinted)
+        let order = self.rays.order();
+        let found = self.rays.closest(ray, bound, |slot, best| {
+            let leaf = order[slot];
+            let t = self.primitives[leaf as usize].cast_ray(ray, best)?;
+            Some((t, leaf))
+        });
+        found.map(|(t, leaf)| (leaf, t)).or(hinted)
     }
 }
 

@@ -179,6 +179,69 @@ fn bvh_ray_cast_matches_brute_force() {
     assert!(hits > RAYS / 10, "only {hits} hits");
 }
 
+/// The top-level ray BVH (4-wide, f32 boxes) against brute force on random scenes of
+/// 1–300 obstacles, from tiny to kilometre-wide, with rays from inside, from far
+/// away and along the axes (whose slabs are degenerate).
+#[test]
+fn top_level_ray_bvh_matches_brute_force_on_random_scenes() {
+    let mut rng = rng(21);
+    for scene in 0..40 {
+        let n = [1, 2, 5, 17, 60, 300][scene % 6];
+        let spread = [0.05, 3.0, 40.0, 1000.0][scene % 4];
+        let size = spread * [0.02, 0.2][scene % 2];
+        let mut shapes = Vec::new();
+        for k in 0..n {
+            let center = point_in(&mut rng, Vec3::new(7.0, -3.0, 2.0), spread);
+            let r = size * (0.2 + (k % 5) as f64 * 0.3);
+            shapes.push(match k % 4 {
+                0 => ObstacleShape::Sphere { center, radius: r },
+                1 => ObstacleShape::Box {
+                    center,
+                    half_extents: Vec3::new(r, 0.5 * r, 0.8 * r),
+                    yaw: k as f64,
+                },
+                2 => ObstacleShape::Cylinder {
+                    center,
+                    radius: r,
+                    half_height: 1.5 * r,
+                },
+                _ => cube_mesh(center, r, k % 8 == 3),
+            });
+        }
+        let prims: Vec<Primitive> = shapes
+            .iter()
+            .map(|s| Primitive::new(s).expect("valid"))
+            .collect();
+        let world = World::new(shapes).expect("valid");
+        let reach = 4.0 * spread;
+        for i in 0..2000 {
+            let o = point_in(
+                &mut rng,
+                Vec3::new(7.0, -3.0, 2.0),
+                spread * [1.2, 30.0][i % 2],
+            );
+            let d = if i % 7 == 0 {
+                let mut d = Vec3::zeros();
+                d[i % 3] = if i % 2 == 0 { 1.0 } else { -1.0 };
+                d
+            } else {
+                unit(&mut rng)
+            };
+            let max_t = if i % 5 == 0 { f64::INFINITY } else { reach };
+            let ray = PreparedRay::new(o, d);
+            let brute = prims
+                .iter()
+                .filter_map(|p| p.cast_ray(&ray, max_t))
+                .min_by(f64::total_cmp);
+            assert_eq!(
+                world.cast_ray(o, d, max_t),
+                brute,
+                "scene {scene} o {o:?} d {d:?} max_t {max_t}"
+            );
+        }
+    }
+}
+
 #[test]
 fn ray_from_inside_a_solid_hits_at_zero() {
     let c = Vec3::new(2.0, 0.0, 0.0);
