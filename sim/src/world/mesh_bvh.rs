@@ -31,6 +31,10 @@ const BINS: usize = 12;
 const MAX_DEPTH: usize = 48;
 /// Traversal stack: at most three deferred children per level.
 const STACK: usize = 3 * MAX_DEPTH + 4;
+/// Smaller traversal stacks, used when a tree is shallow enough: the stack array is
+/// initialised on every ray, which for the full [`STACK`] costs as much as a few node
+/// visits.
+const SMALL_STACKS: [usize; 2] = [16, 64];
 /// `count` of an unused child slot.
 const EMPTY: u32 = u32::MAX;
 /// Coordinate of an unused child's (point) box: beyond any ray's reach.
@@ -70,6 +74,8 @@ pub(crate) struct Bvh4 {
     root_maxs: Vec3,
     /// Centre of the root box [m], world: the origin of the f32 boxes.
     center: Vec3,
+    /// Most deferred children the traversal can hold at once: three per level.
+    stack_need: usize,
 }
 
 impl Bvh4 {
@@ -92,6 +98,7 @@ impl Bvh4 {
                 root_mins: Vec3::zeros(),
                 root_maxs: Vec3::zeros(),
                 center: Vec3::zeros(),
+                stack_need: 0,
             };
         }
         let mut binary = vec![bounds(&items)];
@@ -103,7 +110,9 @@ impl Bvh4 {
         let mut nodes = Vec::with_capacity(binary.len() / 2 + 1);
         let frame = Frame { center, pad };
         collapse(&binary, &mut nodes, &frame, &[&binary[0]]);
+        let stack_need = 3 * levels(&nodes, 0);
         Bvh4 {
+            stack_need,
             nodes,
             order: items.iter().map(|it| it.index).collect(),
             root_mins: root_mins.add_scalar(-pad),
@@ -127,11 +136,30 @@ impl Bvh4 {
         &self,
         ray: &PreparedRay,
         max_t: f64,
-        mut leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
+        leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
     ) -> Option<(f64, T)> {
         if self.nodes.is_empty() {
             return None;
         }
+        // The smallest stack the tree fits in.
+        if self.stack_need <= SMALL_STACKS[0] {
+            self.walk::<{ SMALL_STACKS[0] }, T>(ray, max_t, leaf)
+        } else if self.stack_need <= SMALL_STACKS[1] {
+            self.walk::<{ SMALL_STACKS[1] }, T>(ray, max_t, leaf)
+        } else {
+            self.walk::<STACK, T>(ray, max_t, leaf)
+        }
+    }
+
+    /// [`Bvh4::closest`] of a non-empty tree with a stack of `S ≥ stack_need` entries.
+    #[inline(always)]
+    fn walk<const S: usize, T>(
+        &self,
+        ray: &PreparedRay,
+        max_t: f64,
+        mut leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
+    ) -> Option<(f64, T)> {
+        debug_assert!(self.stack_need <= S);
         let t_root = ray::aabb_entry(ray, &self.root_mins, &self.root_maxs);
         // `aabb_entry` says f64::MAX on a miss.
         if t_root == f64::MAX || t_root >= max_t {
@@ -150,7 +178,7 @@ impl Bvh4 {
         let mut best = max_t;
         let mut best32 = bound(best);
         let mut hit = None;
-        let mut stack = [(0u32, 0f32); STACK];
+        let mut stack = [(0u32, 0f32); S];
         let mut sp = 0;
         let mut node = &self.nodes[0];
         loop {
@@ -285,6 +313,16 @@ fn entries(o: &[f32; 3], inv: &[f32; 3], node: &Node4, best: f32) -> [f32; 4] {
             f32::INFINITY
         }
     })
+}
+
+/// Number of node levels in the subtree at `nodes[id]` (1 for a node of leaves only).
+fn levels(nodes: &[Node4], id: u32) -> usize {
+    let node = &nodes[id as usize];
+    1 + (0..4)
+        .filter(|&c| node.count[c] == 0)
+        .map(|c| levels(nodes, node.first[c]))
+        .max()
+        .unwrap_or(0)
 }
 
 /// A binary build node: its exact box and either two children at `first`, `first + 1`
