@@ -218,7 +218,59 @@ fn topic_tools_work_on_a_realtime_run_and_on_a_replay_and_foreign_publishers_are
         &replay,
     );
     assert!(echo.contains("\"distance\":"), "{echo}");
+    let bad = aviary(
+        &[
+            "topic",
+            "echo",
+            "v0/nothing",
+            "--run",
+            &replay.run,
+            "-n",
+            "1",
+        ],
+        &replay,
+    );
+    assert_eq!(bad.code(), Some(2), "{}", bad.transcript());
+    assert!(
+        bad.stderr.contains("no topic `aviary/"),
+        "{}",
+        bad.transcript()
+    );
     let out = playing.finish();
     assert_eq!(out.code(), Some(0), "{}", out.transcript());
     assert_nothing_left(&replay, &[], &out.transcript());
+
+    // Channel and time selection: the states stamped in [1 s, 2 s], nothing else.
+    let states = crate::support::Recording::read(&scratch.record)
+        .decode::<aviary_interfaces::msgs::State>("/v0/state")
+        .iter()
+        .filter(|s| (1_000_000_000..=2_000_000_000).contains(&s.header.stamp_ns))
+        .count();
+    assert!(
+        states > 50,
+        "the interrupted recording is too short: {states} states in [1, 2] s"
+    );
+    let out = aviary(
+        &[
+            "replay".as_ref(),
+            scratch.record.as_os_str(),
+            "--max".as_ref(),
+            "--topics".as_ref(),
+            "v0/state".as_ref(),
+            "--start".as_ref(),
+            "1".as_ref(),
+            "--end".as_ref(),
+            "2".as_ref(),
+            "--run".as_ref(),
+            replay.run.as_ref(),
+        ],
+        &replay,
+    );
+    assert_eq!(out.code(), Some(0), "{}", out.transcript());
+    assert!(
+        out.stdout
+            .contains(&format!("replayed {states} messages on 1 channels")),
+        "expected exactly the {states} states of [1, 2] s\n{}",
+        out.transcript()
+    );
 }
