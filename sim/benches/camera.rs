@@ -86,6 +86,19 @@ fn capture_benches(c: &mut Criterion) {
                 });
             }
         }
+        // The baseline, in the same run: every pixel's ray cast on its own.
+        let (world_name, world) = &worlds[0];
+        for (pose_name, pose) in &scene.poses {
+            group.bench_function(format!("{world_name}-per-ray/{pose_name}"), |b| {
+                let mut rng = Pcg64::seed_from_u64(0);
+                let mut points = Vec::with_capacity(rays);
+                b.iter(|| {
+                    points.clear();
+                    cam.capture_rays(black_box(world), black_box(pose), &mut rng, &mut points);
+                    black_box(points.len())
+                })
+            });
+        }
         group.finish();
     }
 }

@@ -3,6 +3,7 @@
 use aviary_interfaces::math::{Pose, Vec3};
 use rand_distr::StandardNormal;
 
+use super::depth_render::View;
 use super::ray::PreparedRay;
 use super::world::World;
 
@@ -120,6 +121,8 @@ pub struct DepthCamera {
     params: DepthCameraParams,
     /// Unit ray directions, sensor frame, row-major (row 0 at the top).
     dirs: Vec<Vec3>,
+    /// Focal lengths f_x, f_y [px].
+    focal: (f64, f64),
 }
 
 impl DepthCamera {
@@ -137,7 +140,11 @@ impl DepthCamera {
                 dirs.push(Vec3::new(1.0, y, z).normalize());
             }
         }
-        Ok(DepthCamera { params, dirs })
+        Ok(DepthCamera {
+            params,
+            dirs,
+            focal: (fx, fy),
+        })
     }
 
     /// The parameters the camera was built with.
@@ -157,7 +164,45 @@ impl DepthCamera {
     /// once per hit in pixel order, so a seeded `rng` makes the frame reproducible.
     /// A point is kept when its noisy range lies in [range_min, range_max]; misses and
     /// rays starting inside a solid (range 0) produce no point.
+    ///
+    /// The hits are found object-order (each obstacle and mesh triangle is tested only
+    /// on the pixels it can cover), with the same exact tests as [`World::cast_ray`]:
+    /// the cloud is bit for bit that of [`DepthCamera::capture_rays`].
     pub fn capture(
+        &self,
+        world: &World,
+        sensor_pose: &Pose,
+        rng: &mut impl rand::Rng,
+        out: &mut Vec<[f32; 3]>,
+    ) {
+        let p = &self.params;
+        let rot = sensor_pose.rotation.to_rotation_matrix();
+        let origin = sensor_pose.translation.vector;
+        let world_dirs: Vec<Vec3> = self.dirs.iter().map(|d| rot * d).collect();
+        let view = View::new(
+            origin,
+            rot.matrix(),
+            (p.width as usize, p.height as usize),
+            self.focal,
+            (p.h_fov, p.v_fov),
+            &world_dirs,
+            p.range_max,
+        );
+        let mut ranges = vec![p.range_max; self.dirs.len()];
+        world.render_depth(&view, &mut ranges);
+        out.reserve(self.dirs.len());
+        for (d, &t) in self.dirs.iter().zip(&ranges) {
+            // A hit is strictly nearer than `range_max`.
+            if t < p.range_max {
+                self.push_point(d, t, rng, out);
+            }
+        }
+    }
+
+    /// [`DepthCamera::capture`] by casting each pixel's ray on its own through the
+    /// world's BVH ([`World::cast_ray`]): the reference the object-order capture is
+    /// tested and benchmarked against.
+    pub fn capture_rays(
         &self,
         world: &World,
         sensor_pose: &Pose,
@@ -176,15 +221,23 @@ impl DepthCamera {
                 continue;
             };
             hint = Some(obstacle);
-            let range = if p.noise_std > 0.0 {
-                t + p.noise_std * rng.sample::<f64, _>(StandardNormal)
-            } else {
-                t
-            };
-            if range >= p.range_min && range <= p.range_max {
-                let q = d * range;
-                out.push([q.x as f32, q.y as f32, q.z as f32]);
-            }
+            self.push_point(d, t, rng, out);
+        }
+    }
+
+    /// Appends the point of a hit at range `t` [m] along sensor direction `d`, with
+    /// its noise, if the noisy range is within limits.
+    #[inline]
+    fn push_point(&self, d: &Vec3, t: f64, rng: &mut impl rand::Rng, out: &mut Vec<[f32; 3]>) {
+        let p = &self.params;
+        let range = if p.noise_std > 0.0 {
+            t + p.noise_std * rng.sample::<f64, _>(StandardNormal)
+        } else {
+            t
+        };
+        if range >= p.range_min && range <= p.range_max {
+            let q = d * range;
+            out.push([q.x as f32, q.y as f32, q.z as f32]);
         }
     }
 }

@@ -77,7 +77,7 @@ impl MeshObstacle {
     pub fn cast_ray(&self, ray: &PreparedRay, max_t: f64) -> Option<f64> {
         match self.first_crossing(ray, max_t) {
             Some((t, front)) => Some(if self.solid && !front { 0.0 } else { t }),
-            None if self.solid && self.origin_in_aabb(ray) => {
+            None if self.solid && self.origin_in_aabb(&ray.origin) => {
                 // The exit may lie beyond `max_t` while the origin is inside.
                 let (_, front) = self.first_crossing(ray, f64::INFINITY)?;
                 (!front).then_some(0.0)
@@ -91,10 +91,21 @@ impl MeshObstacle {
         self.rays.first_crossing(ray, max_t)
     }
 
-    fn origin_in_aabb(&self, ray: &PreparedRay) -> bool {
+    /// True when `origin` [m] is in (or on) the bounding box.
+    pub fn origin_in_aabb(&self, origin: &Vec3) -> bool {
         self.mesh
             .local_aabb()
-            .contains_local_point(&Point3::from(ray.origin))
+            .contains_local_point(&Point3::from(*origin))
+    }
+
+    /// Closed and consistently wound: it has an inside.
+    pub fn is_solid(&self) -> bool {
+        self.solid
+    }
+
+    /// The ray-cast BVH.
+    pub fn ray_bvh(&self) -> &MeshBvh {
+        &self.rays
     }
 }
 

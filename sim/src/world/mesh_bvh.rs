@@ -2,7 +2,9 @@
 //! tests four children with packed single-precision min/max (plain SSE2 on x86-64, no
 //! target features needed), and leaves of up to [`MAX_LEAF`] items stored in traversal
 //! order. It serves each mesh ([`MeshBvh`], triangles with their edges precomputed)
-//! and the world's top level over its obstacles (`World::cast_prepared`).
+//! and the world's top level over its obstacles (`World::cast_prepared`), and its
+//! nodes can also be walked object-order ([`Bvh4::root`], [`Bvh4::children`]) by the
+//! depth renderer (`depth_render`).
 //!
 //! parry's `TriMesh` BVH (binary, f64, one triangle per leaf) still serves the point
 //! queries; rays spend most of their time in the mesh traversal (a camera inside a
@@ -76,6 +78,27 @@ pub(crate) struct Bvh4 {
     center: Vec3,
     /// Most deferred children the traversal can hold at once: three per level.
     stack_need: usize,
+    /// Number of items under each child of each node (parallel to `nodes`).
+    items: Vec<[u32; 4]>,
+}
+
+/// A child slot of a [`Bvh4`] node, as object-order traversals see it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Child {
+    /// The inner node with this id.
+    Node(u32),
+    /// Leaf slots `first..first + count`.
+    Leaf { first: usize, count: usize },
+}
+
+/// A child with its box [m], world (padded, so it contains every item under it), and
+/// the number of items under it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ChildBox {
+    pub child: Child,
+    pub mins: Vec3,
+    pub maxs: Vec3,
+    pub items: usize,
 }
 
 impl Bvh4 {
@@ -99,6 +122,7 @@ impl Bvh4 {
                 root_maxs: Vec3::zeros(),
                 center: Vec3::zeros(),
                 stack_need: 0,
+                items: Vec::new(),
             };
         }
         let mut binary = vec![bounds(&items)];
@@ -111,8 +135,11 @@ impl Bvh4 {
         let frame = Frame { center, pad };
         collapse(&binary, &mut nodes, &frame, &[&binary[0]]);
         let stack_need = 3 * levels(&nodes, 0);
+        let mut counts = vec![[0; 4]; nodes.len()];
+        count_items(&nodes, 0, &mut counts);
         Bvh4 {
             stack_need,
+            items: counts,
             nodes,
             order: items.iter().map(|it| it.index).collect(),
             root_mins: root_mins.add_scalar(-pad),
@@ -124,6 +151,41 @@ impl Bvh4 {
     /// The item at each leaf slot (see [`Bvh4::closest`]).
     pub fn order(&self) -> &[u32] {
         &self.order
+    }
+
+    /// The whole tree as one child (`None` when empty): the root node, its box, and
+    /// every item.
+    pub fn root(&self) -> Option<ChildBox> {
+        (!self.nodes.is_empty()).then_some(ChildBox {
+            child: Child::Node(0),
+            mins: self.root_mins,
+            maxs: self.root_maxs,
+            items: self.order.len(),
+        })
+    }
+
+    /// The used children of node `id` (from [`Bvh4::root`] or an earlier call).
+    pub fn children(&self, id: u32) -> impl Iterator<Item = ChildBox> + '_ {
+        let node = &self.nodes[id as usize];
+        let items = &self.items[id as usize];
+        (0..4).filter(|&c| node.count[c] != EMPTY).map(move |c| {
+            let corner = |b: &[[f32; 4]; 3]| {
+                self.center + Vec3::new(f64::from(b[0][c]), f64::from(b[1][c]), f64::from(b[2][c]))
+            };
+            // f32 → f64 is exact; adding the centre rounds by far less than the pad.
+            ChildBox {
+                child: match node.count[c] {
+                    0 => Child::Node(node.first[c]),
+                    n => Child::Leaf {
+                        first: node.first[c] as usize,
+                        count: n as usize,
+                    },
+                },
+                mins: corner(&node.mins),
+                maxs: corner(&node.maxs),
+                items: items[c] as usize,
+            }
+        })
     }
 
     /// The closest hit below `max_t`: `leaf(slot, best)` tests the item at leaf slot
@@ -138,23 +200,37 @@ impl Bvh4 {
         max_t: f64,
         leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
     ) -> Option<(f64, T)> {
+        self.closest_below(0, ray, max_t, leaf)
+    }
+
+    /// [`Bvh4::closest`] over the subtree of node `start` only (0: the whole tree).
+    #[inline(always)]
+    pub fn closest_below<T>(
+        &self,
+        start: u32,
+        ray: &PreparedRay,
+        max_t: f64,
+        leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
+    ) -> Option<(f64, T)> {
         if self.nodes.is_empty() {
             return None;
         }
         // The smallest stack the tree fits in.
         if self.stack_need <= SMALL_STACKS[0] {
-            self.walk::<{ SMALL_STACKS[0] }, T>(ray, max_t, leaf)
+            self.walk::<{ SMALL_STACKS[0] }, T>(start, ray, max_t, leaf)
         } else if self.stack_need <= SMALL_STACKS[1] {
-            self.walk::<{ SMALL_STACKS[1] }, T>(ray, max_t, leaf)
+            self.walk::<{ SMALL_STACKS[1] }, T>(start, ray, max_t, leaf)
         } else {
-            self.walk::<STACK, T>(ray, max_t, leaf)
+            self.walk::<STACK, T>(start, ray, max_t, leaf)
         }
     }
 
-    /// [`Bvh4::closest`] of a non-empty tree with a stack of `S ≥ stack_need` entries.
+    /// [`Bvh4::closest_below`] of a non-empty tree with a stack of `S ≥ stack_need`
+    /// entries.
     #[inline(always)]
     fn walk<const S: usize, T>(
         &self,
+        start: u32,
         ray: &PreparedRay,
         max_t: f64,
         mut leaf: impl FnMut(usize, f64) -> Option<(f64, T)>,
@@ -180,7 +256,7 @@ impl Bvh4 {
         let mut hit = None;
         let mut stack = [(0u32, 0f32); S];
         let mut sp = 0;
-        let mut node = &self.nodes[0];
+        let mut node = &self.nodes[start as usize];
         loop {
             let t = entries(&o, &inv, node, best32);
             // The children hit, nearest first (insertion sort of at most four).
@@ -278,10 +354,34 @@ impl MeshBvh {
     /// The first triangle crossing below `max_t`: (t, front face?), exactly as the
     /// brute-force minimum of [`ray::triangle`] over all triangles (ties aside).
     pub fn first_crossing(&self, ray: &PreparedRay, max_t: f64) -> Option<(f64, bool)> {
-        self.bvh.closest(ray, max_t, |slot, best| {
+        self.first_crossing_below(0, ray, max_t)
+    }
+
+    /// [`MeshBvh::first_crossing`] among the triangles under node `start` only.
+    #[inline]
+    pub fn first_crossing_below(
+        &self,
+        start: u32,
+        ray: &PreparedRay,
+        max_t: f64,
+    ) -> Option<(f64, bool)> {
+        self.bvh.closest_below(start, ray, max_t, |slot, best| {
             let tri = &self.tris[slot];
-            ray::triangle_edges(ray, &tri.a, &tri.e1, &tri.e2, best)
+            ray::triangle_edges(&ray.origin, &ray.dir, &tri.a, &tri.e1, &tri.e2, best)
         })
+    }
+
+    /// The tree, for object-order traversals (leaf slots index [`MeshBvh::triangle`]).
+    pub fn bvh(&self) -> &Bvh4 {
+        &self.bvh
+    }
+
+    /// The triangle at leaf slot `slot`: its vertex a and edges e1 = b − a, e2 = c − a
+    /// [m], world.
+    #[inline]
+    pub fn triangle(&self, slot: usize) -> (&Vec3, &Vec3, &Vec3) {
+        let t = &self.tris[slot];
+        (&t.a, &t.e1, &t.e2)
     }
 }
 
@@ -313,6 +413,23 @@ fn entries(o: &[f32; 3], inv: &[f32; 3], node: &Node4, best: f32) -> [f32; 4] {
             f32::INFINITY
         }
     })
+}
+
+/// Fills `counts[id]` (items under each child of `nodes[id]`) for the subtree at `id`;
+/// returns the number of items under `nodes[id]`.
+fn count_items(nodes: &[Node4], id: u32, counts: &mut [[u32; 4]]) -> u32 {
+    let node = &nodes[id as usize];
+    let mut total = 0;
+    for c in 0..4 {
+        let n = match node.count[c] {
+            EMPTY => 0,
+            0 => count_items(nodes, node.first[c], counts),
+            n => n,
+        };
+        counts[id as usize][c] = n;
+        total += n;
+    }
+    total
 }
 
 /// Number of node levels in the subtree at `nodes[id]` (1 for a node of leaves only).

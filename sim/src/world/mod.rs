@@ -5,11 +5,13 @@
 //!   f32-box BVH (rays); signed distance
 //!   ([`World::nearest`]), [`World::contains`], [`World::clearance`],
 //!   [`World::collides_sphere`] and [`World::cast_ray`].
-//! - [`DepthCamera`]: a pinhole depth camera producing sensor-frame point clouds.
+//! - [`DepthCamera`]: a pinhole depth camera producing sensor-frame point clouds,
+//!   rendered object-order (`depth_render`) with the exact per-ray hits.
 //!
 //! Frames: world ENU, z up; sensor x forward, y left, z up. Lengths in [m].
 
 mod depth_camera;
+mod depth_render;
 mod mesh;
 mod mesh_bvh;
 mod obstacle;

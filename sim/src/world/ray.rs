@@ -187,32 +187,33 @@ pub(crate) fn triangle(
     c: &Vec3,
     max_t: f64,
 ) -> Option<(f64, bool)> {
-    triangle_edges(ray, a, &(b - a), &(c - a), max_t)
+    triangle_edges(&ray.origin, &ray.dir, a, &(b - a), &(c - a), max_t)
 }
 
-/// Ray vs triangle (a, a + e1, a + e2): [`triangle`] with the edges e1 = b − a and
-/// e2 = c − a precomputed (the same result, bit for bit).
+/// Ray (`origin`, unit `dir`) vs triangle (a, a + e1, a + e2): [`triangle`] with the
+/// edges e1 = b − a and e2 = c − a precomputed (the same result, bit for bit).
 #[inline(always)]
 pub(crate) fn triangle_edges(
-    ray: &PreparedRay,
+    origin: &Vec3,
+    dir: &Vec3,
     a: &Vec3,
     e1: &Vec3,
     e2: &Vec3,
     max_t: f64,
 ) -> Option<(f64, bool)> {
-    let pvec = ray.dir.cross(e2);
+    let pvec = dir.cross(e2);
     let det = e1.dot(&pvec);
     if det == 0.0 {
         return None;
     }
     let inv_det = 1.0 / det;
-    let tvec = ray.origin - a;
+    let tvec = origin - a;
     let u = tvec.dot(&pvec) * inv_det;
     if !(0.0..=1.0).contains(&u) {
         return None;
     }
     let qvec = tvec.cross(e1);
-    let v = ray.dir.dot(&qvec) * inv_det;
+    let v = dir.dot(&qvec) * inv_det;
     if v < 0.0 || u + v > 1.0 {
         return None;
     }

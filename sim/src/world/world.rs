@@ -6,6 +6,7 @@ use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhNode};
 use parry3d_f64::shape::TriMeshBuilderError;
 
+use super::depth_render::{self, View};
 use super::mesh_bvh::Bvh4;
 use super::obstacle::{ObstacleError, ObstacleShape};
 use super::primitive::Primitive;
@@ -211,6 +212,15 @@ impl World {
             Some((t, leaf))
         });
         found.map(|(t, leaf)| (leaf, t)).or(hinted)
+    }
+}
+
+impl World {
+    /// Lowers `best[k]` (row-major per pixel of `view`, initially its range) to the
+    /// nearest hit of pixel k's ray: object-order, the same value as
+    /// [`World::cast_ray`] of that pixel's ray (see `depth_render`).
+    pub(crate) fn render_depth(&self, view: &View, best: &mut [f64]) {
+        depth_render::render(view, &self.rays, &self.primitives, best);
     }
 }
 

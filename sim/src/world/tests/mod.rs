@@ -2,6 +2,7 @@
 //! parry's generic queries.
 
 mod camera;
+mod camera_render;
 mod queries;
 mod rays;
 mod validation;
