@@ -8,6 +8,11 @@
 //! (the mesh alone), so the per-shape-class cost can be read off. A rays/s figure
 //! counts every pixel's ray, hit or miss (the hit fractions are printed at start).
 //!
+//! `capture` (object-order, the sim's) is the measured path; `full-per-ray` is the
+//! baseline in the same run, `capture_rays` (each pixel's ray cast through the BVHs on
+//! its own: the same cloud, bit for bit). `camera_dense_160x120` renders the tunnel
+//! alone at 25× the triangles (502,400, far more than pixels), both ways.
+//!
 //! ```sh
 //! cargo bench -p aviary-sim --bench camera                  # full run (~1 min)
 //! cargo bench -p aviary-sim --bench camera -- 424x240/full  # a filter
@@ -103,12 +108,45 @@ fn capture_benches(c: &mut Criterion) {
     }
 }
 
+/// The object-order capture where it is weakest: the same tunnel at 25× the
+/// triangles (502,400), far more triangles than pixels, against the per-ray capture.
+fn dense_mesh_benches(c: &mut Criterion) {
+    let scene = scene::Scene::new();
+    let world = World::new(vec![scene::dense_tunnel(DENSE_FACTOR)]).expect("valid dense tunnel");
+    let cam = camera(160, 120);
+    let rays = cam.ray_dirs().len();
+    let mut group = c.benchmark_group("camera_dense_160x120");
+    group.throughput(Throughput::Elements(rays as u64));
+    group.sampling_mode(SamplingMode::Flat);
+    for (pose_name, pose) in &scene.poses {
+        for (method, per_ray) in [("tunnel", false), ("tunnel-per-ray", true)] {
+            group.bench_function(format!("{method}/{pose_name}"), |b| {
+                let mut rng = Pcg64::seed_from_u64(0);
+                let mut points = Vec::with_capacity(rays);
+                b.iter(|| {
+                    points.clear();
+                    if per_ray {
+                        cam.capture_rays(black_box(&world), pose, &mut rng, &mut points);
+                    } else {
+                        cam.capture(black_box(&world), pose, &mut rng, &mut points);
+                    }
+                    black_box(points.len())
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// Tessellation factor of the dense tunnel (along and around: factor² × triangles).
+const DENSE_FACTOR: usize = 5;
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .sample_size(20)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    targets = capture_benches
+    targets = capture_benches, dense_mesh_benches
 }
 criterion_main!(benches);

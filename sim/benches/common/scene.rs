@@ -104,21 +104,32 @@ fn radius(s: f64, theta: f64) -> f64 {
 
 /// The tube: rings of `RING_VERTICES` around the centreline, quads split in two.
 fn tunnel() -> ObstacleShape {
-    let mut vertices = Vec::with_capacity((SEGMENTS + 1) * RING_VERTICES);
-    for i in 0..=SEGMENTS {
-        let s = i as f64 / SEGMENTS as f64;
+    tunnel_mesh(SEGMENTS, RING_VERTICES)
+}
+
+/// The same tube surface as [`tunnel`], tessellated `factor`× finer along and around
+/// it (`factor²` × the triangles).
+pub fn dense_tunnel(factor: usize) -> ObstacleShape {
+    tunnel_mesh(SEGMENTS * factor, RING_VERTICES * factor)
+}
+
+/// The tube with `segments` segments of `ring_vertices` vertices per ring.
+fn tunnel_mesh(segments: usize, ring_vertices: usize) -> ObstacleShape {
+    let mut vertices = Vec::with_capacity((segments + 1) * ring_vertices);
+    for i in 0..=segments {
+        let s = i as f64 / segments as f64;
         let t = tangent(s);
         let u = Vec3::z().cross(&t).normalize(); // horizontal, across the tube
         let v = t.cross(&u); // mostly up
-        for j in 0..RING_VERTICES {
-            let theta = TAU * j as f64 / RING_VERTICES as f64;
+        for j in 0..ring_vertices {
+            let theta = TAU * j as f64 / ring_vertices as f64;
             let r = radius(s, theta);
             vertices.push(centreline(s) + (u * theta.cos() + v * theta.sin()) * r);
         }
     }
-    let n = RING_VERTICES as u32;
-    let mut triangles = Vec::with_capacity(2 * SEGMENTS * RING_VERTICES);
-    for i in 0..SEGMENTS as u32 {
+    let n = ring_vertices as u32;
+    let mut triangles = Vec::with_capacity(2 * segments * ring_vertices);
+    for i in 0..segments as u32 {
         for j in 0..n {
             let a = i * n + j;
             let b = i * n + (j + 1) % n;

@@ -45,7 +45,7 @@ const NEAR_GUARD: f64 = 1e-3;
 const PIXEL_MARGIN: f64 = 1e-3;
 /// A mesh subtree whose footprint has fewer than `items / CAST_BELOW` pixels is ray
 /// cast rather than descended (a cost heuristic only: results are the same).
-const CAST_BELOW: usize = 2;
+const CAST_BELOW: usize = 4;
 /// The 12 edges of a box whose corners are numbered by their (x, y, z) bits.
 const BOX_EDGES: [(usize, usize); 12] = [
     (0, 1),
