@@ -309,7 +309,7 @@ impl Topics {
         Topic::new(
             &self.run,
             format!("proc/{name}/ack"),
-            self.qos(self.min_period(), 1),
+            self.clock_qos(1),
             TopicKind::ProcessAck,
             None,
         )
@@ -324,6 +324,32 @@ impl Topics {
     /// while the slowest consumer is `max_lag` frames behind, with margin.
     fn buffer_for(&self, period: u64) -> usize {
         (self.max_lag.div_ceil(period.max(1)) as usize + 4).max(8)
+    }
+
+    /// Subscriber buffer of the topics that carry one message per clock frame (the
+    /// clock and the acknowledgements). A clock goes out on every frame where the
+    /// state or any camera is due, the union of their schedules, and the sim waits for
+    /// the last clock at or before k − `max_lag`, so the unacknowledged clocks span at
+    /// most `max_lag` + the shortest period frames: up to one per period of each
+    /// distinct schedule in that window, with margin.
+    fn clock_buffer(&self) -> usize {
+        let window = self.max_lag + self.min_period() + 1;
+        let mut periods: Vec<u64> = std::iter::once(self.state_period)
+            .chain(self.camera_periods.iter().copied())
+            .map(|p| p.max(1))
+            .collect();
+        periods.sort_unstable();
+        periods.dedup();
+        let clocks: u64 = periods.iter().map(|p| window.div_ceil(*p)).sum();
+        (clocks as usize + 4).max(8)
+    }
+
+    /// [`Topics::qos`] of a topic with one message per clock frame.
+    fn clock_qos(&self, publishers: usize) -> Qos {
+        Qos {
+            buffer: self.clock_buffer(),
+            ..self.qos(self.min_period(), publishers)
+        }
     }
 
     fn qos(&self, period: u64, publishers: usize) -> Qos {
@@ -351,7 +377,7 @@ impl Topics {
         Topic::new(
             &self.run,
             "clock".into(),
-            self.qos(self.min_period(), 1),
+            self.clock_qos(1),
             TopicKind::Clock,
             None,
         )
@@ -369,7 +395,7 @@ impl Topics {
         Topic::new(
             &self.run,
             "recorder/ack".into(),
-            self.qos(self.min_period(), 1),
+            self.clock_qos(1),
             TopicKind::RecorderAck,
             None,
         )

@@ -3,3 +3,4 @@ mod bus;
 mod codegen;
 mod scenario;
 mod schema;
+mod topics;
