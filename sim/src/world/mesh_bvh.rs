@@ -752,14 +752,7 @@ mod tests {
                 })
             })
             .collect();
-        let mut triangles = Vec::new();
-        for i in 0..rings - 1 {
-            for j in 0..n {
-                let (a, b) = (i * n + j, i * n + (j + 1) % n);
-                triangles.push([a, b, b + n]);
-                triangles.push([a, b + n, a + n]);
-            }
-        }
+        let triangles = crate::world::tests::tube_triangles(rings, n);
         let mut rng = Pcg64::seed_from_u64(13);
         let rays: Vec<_> = (0..3000)
             .map(|_| {

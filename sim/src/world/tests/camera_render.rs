@@ -9,7 +9,7 @@ use aviary_interfaces::math::{Pose, Quat, Vec3};
 use rand::Rng;
 use rand_pcg::Pcg64;
 
-use super::{cube_mesh, point_in, rng, unit};
+use super::{cube_mesh, point_in, rng, tube_triangles, unit};
 use crate::world::{DepthCamera, DepthCameraParams, ObstacleShape, World};
 
 /// Both captures of `world` from `pose`, with the same noise stream; panics naming
@@ -77,17 +77,9 @@ fn tube(c: Vec3, radius: f64, length: f64, rings: u32, n: u32) -> ObstacleShape 
             })
         })
         .collect();
-    let mut triangles = Vec::new();
-    for i in 0..rings - 1 {
-        for j in 0..n {
-            let (a, b) = (i * n + j, i * n + (j + 1) % n);
-            triangles.push([a, b, b + n]);
-            triangles.push([a, b + n, a + n]);
-        }
-    }
     ObstacleShape::Mesh {
         vertices,
-        triangles,
+        triangles: tube_triangles(rings, n),
     }
 }
 

@@ -87,3 +87,17 @@ pub(super) fn cube_mesh(center: Vec3, half: f64, flip: bool) -> ObstacleShape {
         triangles,
     }
 }
+
+/// Triangles of a closed-around, open-ended tube of `rings` rings of `n` vertices each
+/// (vertex j of ring i at index i·n + j), every quad split in two.
+pub(super) fn tube_triangles(rings: u32, n: u32) -> Vec<[u32; 3]> {
+    let mut triangles = Vec::with_capacity(2 * (rings.saturating_sub(1) * n) as usize);
+    for i in 0..rings.saturating_sub(1) {
+        for j in 0..n {
+            let (a, b) = (i * n + j, i * n + (j + 1) % n);
+            triangles.push([a, b, b + n]);
+            triangles.push([a, b + n, a + n]);
+        }
+    }
+    triangles
+}
