@@ -153,21 +153,6 @@ impl ControlNode {
             body_rate: [0.0; 3],
         }))
     }
-
-    /// Runs every due step of vehicle `v` (see [`next_output`](Self::next_output)),
-    /// handing each command to `out`; returns how many ran.
-    pub fn step(
-        &mut self,
-        v: usize,
-        out: &mut impl FnMut(AttitudeThrust),
-    ) -> Result<usize, UnknownVehicle> {
-        let mut n = 0;
-        while let Some(c) = self.next_output(v)? {
-            out(c);
-            n += 1;
-        }
-        Ok(n)
-    }
 }
 
 #[cfg(test)]
@@ -219,7 +204,9 @@ mod tests {
             if Schedule::due(sch.planning_period, f) {
                 node.push_reference(0, reference(sc, f)).expect("vehicle 0");
             }
-            node.step(0, &mut |c| outs.push(c)).expect("step");
+            while let Some(c) = node.next_output(0).expect("step") {
+                outs.push(c);
+            }
         }
         outs
     }

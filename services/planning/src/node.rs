@@ -238,21 +238,6 @@ impl PlanningNode {
             mode_switch,
         }))
     }
-
-    /// Runs every due step of vehicle `v` (see [`next_output`](Self::next_output)),
-    /// handing each output to `out`; returns how many ran.
-    pub fn step(
-        &mut self,
-        v: usize,
-        out: &mut impl FnMut(PlanningOutput),
-    ) -> Result<usize, PlanningStepError> {
-        let mut n = 0;
-        while let Some(o) = self.next_output(v)? {
-            out(o);
-            n += 1;
-        }
-        Ok(n)
-    }
 }
 
 #[cfg(test)]
@@ -312,7 +297,9 @@ mod tests {
                 node.push_perception(0, perception(sc, f))
                     .expect("vehicle 0");
             }
-            node.step(0, &mut |o| outs.push(o)).expect("step");
+            while let Some(o) = node.next_output(0).expect("step") {
+                outs.push(o);
+            }
         }
         outs
     }
@@ -353,8 +340,9 @@ mod tests {
         node.push_perception(0, perception(&sc, 0))
             .expect("vehicle 0");
         let mut frames = Vec::new();
-        node.step(0, &mut |o| frames.push(o.reference.header.frame))
-            .expect("step");
+        while let Some(o) = node.next_output(0).expect("step") {
+            frames.push(o.reference.header.frame);
+        }
         assert_eq!(frames, [0, 10]);
     }
 

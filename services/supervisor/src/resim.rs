@@ -1019,7 +1019,9 @@ mod tests {
             if let Some(p) = perceptions.iter().find(|x| x.header.frame == f) {
                 node.push_perception(0, *p).expect("vehicle 0");
             }
-            node.step(0, &mut |o| refs.push(o.reference)).expect("step");
+            while let Some(o) = node.next_output(0).expect("step") {
+                refs.push(o.reference);
+            }
         }
         (states, perceptions, refs)
     }
