@@ -129,3 +129,46 @@ fn a_goal_inside_an_obstacle_is_refused() {
         Line::Of("goal = [0.0, 4.0, 2.0]"),
     );
 }
+
+// Sections owned by other crates are checked before anything starts too (their
+// validators run in `aviary check`/`run`, and the processes parse the same way).
+
+#[test]
+fn a_switching_distance_below_d0_is_refused() {
+    refused(
+        "c_below_d0.toml",
+        "bad-c",
+        "strategy.C",
+        Line::Of("C = 0.4"),
+    );
+}
+
+#[test]
+fn an_epsilon_band_beyond_c_is_refused() {
+    refused(
+        "epsilon_beyond_c.toml",
+        "bad-eps",
+        "strategy.epsilon",
+        Line::Of("epsilon = 0.3"),
+    );
+}
+
+#[test]
+fn an_unknown_strategy_kind_is_refused() {
+    refused(
+        "unknown_strategy.toml",
+        "bad-kind",
+        "strategy.kind",
+        Line::Of("kind = \"reactive_ch99\""),
+    );
+}
+
+#[test]
+fn a_zero_controller_gain_is_refused() {
+    refused(
+        "zero_gain.toml",
+        "bad-gain",
+        "control.C2[1]",
+        Line::Of("C2 = [2.0, 0.0, 4.0]"),
+    );
+}

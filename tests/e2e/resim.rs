@@ -5,9 +5,9 @@
 
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{event_kind, Event, State};
-use aviary_interfaces::scenario::{Scenario, StrategyConfig};
+use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::schedule::Schedule;
-use aviary_planning::node::{ch5_params, EVENT_SOURCE};
+use aviary_planning::node::EVENT_SOURCE;
 use aviary_planning::{desired_speed, goal_error, ReferenceState};
 use aviary_supervisor::resim::{
     resim, DivergenceKind, FieldValue, OutputTopic, OverrideError, ResimArgs, ResimError,
@@ -95,9 +95,8 @@ fn a_perturbed_v_bar_diverges_at_the_first_planning_frame(
     rec: &Recording,
     scenario: &Scenario,
 ) {
-    let StrategyConfig::ReactiveCh5(cfg) = &scenario.strategy;
-    let params = ch5_params(cfg);
-    let perturbed = cfg.v_bar * 1.2;
+    let params = aviary_planning::strategies::ch5_params(scenario).expect("ch5 strategy");
+    let perturbed = params.v_bar * 1.2;
 
     let schedule = Schedule::new(scenario);
     let first: State = rec
@@ -115,7 +114,7 @@ fn a_perturbed_v_bar_diverges_at_the_first_planning_frame(
             .reference_model()
             .speed_rate(desired_speed(v_bar, params.mu, &p_e), r0.speed)
     };
-    let expected = r0.heading * (rate(perturbed) - rate(cfg.v_bar));
+    let expected = r0.heading * (rate(perturbed) - rate(params.v_bar));
     assert!(
         expected.norm() > 1e-6,
         "the law makes a_r(k0) depend on V̄ (Δa = {expected:?})"

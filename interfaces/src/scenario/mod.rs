@@ -6,9 +6,12 @@
 //! ```
 
 mod locate;
+mod section;
 mod types;
 mod validate;
 
+pub use locate::Key;
+pub use section::{check_section, lookup, FieldError, KindEntry, KindTable, Source};
 pub use types::*;
 pub use validate::ScenarioError;
 
@@ -29,7 +32,10 @@ impl Scenario {
             }
         })?;
         validate::validate(&scenario, text, origin)?;
-        Ok(scenario)
+        Ok(Scenario {
+            source: Source::new(text, origin),
+            ..scenario
+        })
     }
 
     /// The scenario as TOML (what `aviary run` hands its processes after applying

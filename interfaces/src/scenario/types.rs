@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::section::{KindTable, Source};
+
 /// A whole scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -22,13 +24,21 @@ pub struct Scenario {
     #[serde(default)]
     pub world: WorldConfig,
     pub vehicles: Vec<VehicleConfig>,
-    pub strategy: StrategyConfig,
-    pub control: ControlConfig,
+    /// Navigation strategy: `kind` selects it in planning's registry, which owns and
+    /// validates its parameters (`aviary check` runs that validation).
+    pub strategy: KindTable,
+    /// Tracking controller (`kind` in control's registry); absent for kinematic
+    /// vehicles, which planning commands directly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<KindTable>,
     pub success: SuccessCriteria,
     /// Custom processes the supervisor launches, watches and stops with the group
     /// (`[[process]]` tables).
     #[serde(default, rename = "process", skip_serializing_if = "Vec::is_empty")]
     pub processes: Vec<ProcessSpec>,
+    /// The text this scenario was parsed from (for error lines of crate-owned sections).
+    #[serde(skip)]
+    pub source: Source,
 }
 
 /// A custom process attached to the run (`[[process]]`). It receives the run through
@@ -304,80 +314,8 @@ impl Default for CameraConfig {
     }
 }
 
-/// Navigation strategy.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum StrategyConfig {
-    /// Thesis ch5: reactive trajectory generation (pure pursuit + obstacle avoidance
-    /// with a plane of avoidance, rules R1/R2).
-    ReactiveCh5(ReactiveCh5Config),
-}
-
-/// Thesis ch5 parameters, under the thesis's names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReactiveCh5Config {
-    /// Obstacle avoidance enabled (false: pure pursuit only, for comparisons).
-    #[serde(default = "default_true")]
-    pub avoidance: bool,
-    /// V̄, cruise speed [m/s].
-    #[serde(rename = "V_bar")]
-    pub v_bar: f64,
-    /// Ω_max, maximum turn rate [rad/s].
-    #[serde(rename = "Omega_max")]
-    pub omega_max: f64,
-    /// c_v, speed-loop gain [m/s²].
-    pub c_v: f64,
-    /// μ, steepness of the tanh terms.
-    pub mu: f64,
-    /// d0, desired distance to keep around obstacles [m].
-    pub d0: f64,
-    /// C, switching distance of rule R1 [m].
-    #[serde(rename = "C")]
-    pub c: f64,
-    /// δ, saturation bound of χ.
-    pub delta: f64,
-    /// γ, slope of χ.
-    pub gamma: f64,
-    /// ε of rule R2 (d ≤ d0 + ε) [m].
-    pub epsilon: f64,
-    /// ε̄, heading tolerance of rule R2 [rad].
-    pub epsilon_bar: f64,
-    /// Tolerance around C in rule R1 [m].
-    #[serde(default = "default_c_tol")]
-    pub c_tolerance: f64,
-    /// Fixed reference yaw ψ_r [deg]; absent: align with the heading s_r.
-    #[serde(default)]
-    pub yaw_deg: Option<f64>,
-}
-
 fn default_true() -> bool {
     true
-}
-fn default_c_tol() -> f64 {
-    0.05
-}
-
-/// Tracking controller.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum ControlConfig {
-    /// Sliding-mode + differential-flatness controller (thesis ch5/ch7).
-    SmcFlatness(SmcFlatnessConfig),
-}
-
-/// SMC + differential flatness gains (thesis names).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SmcFlatnessConfig {
-    /// diag(C1) (K1 in ch7).
-    #[serde(rename = "C1")]
-    pub c1: [f64; 3],
-    /// diag(C2) (K2 in ch7).
-    #[serde(rename = "C2")]
-    pub c2: [f64; 3],
-    /// μ of the tanh/sech² terms.
-    pub mu: f64,
 }
 
 /// What must hold for `aviary run` to exit 0.

@@ -36,18 +36,7 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn fail(&self, path: &[Key], message: impl Into<String>) -> ScenarioError {
-        let mut field = String::new();
-        for k in path {
-            match k {
-                Key::Name(n) => {
-                    if !field.is_empty() {
-                        field.push('.');
-                    }
-                    field.push_str(n);
-                }
-                Key::Index(i) => field.push_str(&format!("[{i}]")),
-            }
-        }
+        let field = Key::dotted(path);
         ScenarioError::Invalid {
             origin: self.origin.to_string(),
             line: line_of_path(self.text, path),
@@ -272,47 +261,12 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         c.non_negative(&cat("noise_std"), cam.noise_std)?;
     }
 
-    match &s.strategy {
-        StrategyConfig::ReactiveCh5(p) => {
-            let at = |k: &'static str| [N("strategy"), N(k)];
-            for (k, v) in [
-                ("V_bar", p.v_bar),
-                ("Omega_max", p.omega_max),
-                ("c_v", p.c_v),
-                ("mu", p.mu),
-                ("d0", p.d0),
-                ("C", p.c),
-                ("delta", p.delta),
-                ("gamma", p.gamma),
-                ("epsilon", p.epsilon),
-                ("epsilon_bar", p.epsilon_bar),
-            ] {
-                c.positive(&at(k), v)?;
-            }
-            c.non_negative(&at("c_tolerance"), p.c_tolerance)?;
-            if p.c <= p.d0 {
-                return Err(c.fail(
-                    &at("C"),
-                    format!(
-                        "the switching distance C = {} must exceed d0 = {}",
-                        p.c, p.d0
-                    ),
-                ));
-            }
-            if let Some(y) = p.yaw_deg {
-                c.finite(&at("yaw_deg"), y)?;
-            }
-        }
+    if s.strategy.kind.is_empty() {
+        return Err(c.fail(&[N("strategy"), N("kind")], "must name a strategy"));
     }
-    match &s.control {
-        ControlConfig::SmcFlatness(g) => {
-            for x in g.c1 {
-                c.positive(&[N("control"), N("C1")], x)?;
-            }
-            for x in g.c2 {
-                c.positive(&[N("control"), N("C2")], x)?;
-            }
-            c.positive(&[N("control"), N("mu")], g.mu)?;
+    if let Some(ctl) = &s.control {
+        if ctl.kind.is_empty() {
+            return Err(c.fail(&[N("control"), N("kind")], "must name a controller"));
         }
     }
     c.positive(

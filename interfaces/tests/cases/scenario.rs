@@ -59,7 +59,6 @@ fn semantic_errors_name_field_and_line() {
             "vehicles[0].goal",
             "inside obstacle",
         ),
-        ("C = 0.75", "C = 0.4", "strategy.C", "must exceed d0"),
         (
             "rate_hz = 30.0",
             "rate_hz = -30.0",

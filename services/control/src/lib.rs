@@ -8,6 +8,7 @@
 //! ```text
 //! src/
 //!   smc_params.rs    SmcParams (gains K₁, K₂, μ, limits), validate()
+//!   controllers.rs   the `[control] kind` registry; SmcGains, the `smc_flatness` table
 //!   kinematics.rs    VehicleKinematics, ReferencePoint (the inputs)
 //!   smc_flatness.rs  step(): σ, a_cmd, thrust, R_des  (ControlOutput)
 //!   flatness.rs      a_cmd + ψ_r → z_B,des → R_des
@@ -16,6 +17,7 @@
 //! tests/             closed loop with the aviary-sim dynamics
 //! ```
 
+pub mod controllers;
 pub mod flatness;
 pub mod kinematics;
 pub mod node;

@@ -26,10 +26,11 @@
 
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{quat_to_array, AttitudeThrust, Header, State, TrajectoryReference};
-use aviary_interfaces::scenario::{ControlConfig, Scenario, SmcFlatnessConfig, VehicleConfig};
+use aviary_interfaces::scenario::{Scenario, ScenarioError, VehicleConfig};
 use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
 use aviary_sim::scene::preset_params;
 
+use crate::controllers::SmcGains;
 use crate::kinematics::{ReferencePoint, VehicleKinematics};
 use crate::smc_flatness::step;
 use crate::smc_params::{SmcParams, SmcParamsError};
@@ -41,6 +42,9 @@ pub const MAX_TILT_DEG: f64 = 35.0;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ControlNodeError {
+    /// The scenario's `[control]` is not a valid `smc_flatness` table.
+    #[error("control: {0}")]
+    Control(#[from] ScenarioError),
     /// The scenario's `[control]` gains (or the vehicle preset's limits) are invalid.
     #[error("controller parameters of vehicle `{vehicle}`: {source}")]
     Params {
@@ -56,15 +60,13 @@ pub use aviary_interfaces::schedule::UnknownVehicle;
 /// The tracking-controller parameters of one vehicle: the thesis gains of the
 /// scenario's `[control]` table (K₁ = C1, K₂ = C2, μ), the mass and maximum thrust of
 /// the vehicle's preset, and the [`MAX_TILT_DEG`] tilt limit. Not validated.
-pub fn smc_params(gains: &SmcFlatnessConfig, vehicle: &VehicleConfig) -> SmcParams {
+pub fn smc_params(gains: &SmcGains, vehicle: &VehicleConfig) -> SmcParams {
     let vp = preset_params(vehicle.preset);
-    let mut p = SmcParams::thesis(vp.mass)
-        .with_max_tilt(MAX_TILT_DEG.to_radians())
-        .with_thrust_limits(0.0, vp.max_thrust());
-    p.k1 = Vec3::from(gains.c1);
-    p.k2 = Vec3::from(gains.c2);
-    p.mu = gains.mu;
-    p
+    gains.apply(
+        SmcParams::thesis(vp.mass)
+            .with_max_tilt(MAX_TILT_DEG.to_radians())
+            .with_thrust_limits(0.0, vp.max_thrust()),
+    )
 }
 
 /// The control role of a whole scenario: per vehicle the controller parameters and the
@@ -81,12 +83,12 @@ impl ControlNode {
     /// every vehicle's parameters.
     pub fn new(scenario: &Scenario) -> Result<Self, ControlNodeError> {
         let schedule = Schedule::new(scenario);
-        let ControlConfig::SmcFlatness(gains) = &scenario.control;
+        let gains = crate::controllers::smc_gains(scenario)?;
         let params = scenario
             .vehicles
             .iter()
             .map(|v| {
-                let p = smc_params(gains, v);
+                let p = smc_params(&gains, v);
                 p.validate()
                     .map(|_| p)
                     .map_err(|source| ControlNodeError::Params {
@@ -272,20 +274,23 @@ mod tests {
 
     #[test]
     fn parameters_come_from_the_scenario_and_the_preset() {
-        let mut sc = scenario();
+        let sc = scenario();
         let node = ControlNode::new(&sc).expect("valid gains");
         let p = node.params(0).expect("vehicle 0");
-        let ControlConfig::SmcFlatness(gains) = &sc.control;
+        let gains = crate::controllers::smc_gains(&sc).expect("valid gains");
         assert_eq!(p.k1, Vec3::from(gains.c1));
         assert_eq!(p.mass, preset_params(sc.vehicles[0].preset).mass);
         assert_eq!(p.max_tilt, Some(MAX_TILT_DEG.to_radians()));
         assert_eq!(node.params(1), None);
 
-        let ControlConfig::SmcFlatness(gains) = &mut sc.control;
-        gains.mu = 0.0;
-        match ControlNode::new(&sc) {
-            Err(ControlNodeError::Params { vehicle, .. }) => {
-                assert_eq!(vehicle, sc.vehicles[0].name)
+        let text = DEFAULT.replace("mu = 1.0", "mu = 0.0");
+        let bad =
+            Scenario::from_toml_str(&text, "bad.toml").expect("the scenario layer accepts it");
+        match ControlNode::new(&bad) {
+            Err(ControlNodeError::Control(ScenarioError::Invalid { field, line, .. })) => {
+                assert_eq!(field, "control.mu");
+                let expected = text.lines().position(|l| l == "mu = 0.0").map(|i| i + 1);
+                assert_eq!(line, expected);
             }
             other => panic!("{other:?}"),
         }

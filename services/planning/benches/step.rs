@@ -30,9 +30,8 @@ use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{
     Header, Perception, State, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT,
 };
-use aviary_interfaces::scenario::{ObstacleConfig, Scenario, StrategyConfig};
+use aviary_interfaces::scenario::{ObstacleConfig, Scenario};
 use aviary_interfaces::schedule::Schedule;
-use aviary_planning::node::ch5_params;
 use aviary_planning::{
     step, Ch5Params, Ch5State, Mode, ObstacleObservation, PlannerInput, PlanningNode,
 };
@@ -216,8 +215,7 @@ fn node_samples(sc: &Scenario) -> [NodeSample; 2] {
 
 fn planning_benches(c: &mut Criterion) {
     let sc = scenario();
-    let StrategyConfig::ReactiveCh5(cfg) = &sc.strategy;
-    let params = ch5_params(cfg);
+    let params = aviary_planning::strategies::ch5_params(&sc).expect("valid strategy");
     params.validate().expect("valid strategy");
     let node = PlanningNode::new(&sc).expect("valid strategy");
 

@@ -1,16 +1,25 @@
 //! Parameters of the chapter-5 reactive planner, under the thesis's names.
 //!
+//! This one struct is the `[strategy]` table of a `kind = "reactive_ch5"` scenario
+//! (serde names in brackets below are the scenario keys, the thesis's names), with one
+//! set of defaults and one validator ([`Ch5Params::validate`], which `aviary check`
+//! runs through [`crate::strategies`]).
+//!
 //! Defaults: the ch. 5 experiment values (`V̄ = 0.5 m/s`, `Ω_max = 5`, `c_v = 4`,
-//! `d₀ = 0.5 m`, `C = 0.75 m`, `δ = 0.35`, `γ = 0.5`, `ψ_r = 0`) plus choices for the
-//! quantities the thesis leaves open (`μ`, `ε`, `ε̄`, the R1 tolerance, goal tolerance,
-//! hover speed), each justified on its field.
+//! `d₀ = 0.5 m`, `C = 0.75 m`, `δ = 0.35`, `γ = 0.5`) plus choices for the quantities
+//! the thesis leaves open (`μ`, `ε`, `ε̄`, the R1 tolerance, goal tolerance, hover
+//! speed, the reference yaw), each justified on its field.
 
 use aviary_interfaces::math::Vec3;
+use aviary_interfaces::scenario::FieldError;
+use serde::{Deserialize, Serialize};
 
 use crate::reference_model::ReferenceModel;
 
-/// How the planner obtains `d` and `ḋ` between (and at) obstacle observations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the planner obtains `d` and `ḋ` between (and at) obstacle observations
+/// (scenario key `distance_source`: `"reference_gradient"` or `"observed"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum DistanceSource {
     /// `d = ‖p_r − p_nearest‖` from the reference position (the thesis defines `d` from
@@ -26,23 +35,52 @@ pub enum DistanceSource {
     Observed,
 }
 
-/// Reference yaw `ψ_r`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Reference yaw `ψ_r` (scenario key `yaw_deg`: a number of degrees for
+/// [`YawMode::Fixed`], absent for [`YawMode::AlignWithHeading`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[non_exhaustive]
 pub enum YawMode {
     /// Constant `ψ_r` [rad]; the thesis experiments used `ψ_r = 0`.
     Fixed(f64),
     /// `ψ_r = atan2(s_r,y, s_r,x)`: body x along the heading (camera looking where the
-    /// vehicle goes); the last value is held while `s_r` is vertical.
+    /// vehicle goes); the last value is held while `s_r` is vertical. The default: the
+    /// depth camera looks along body x, so a camera-sensed planner must face its course
+    /// (the thesis experiments fixed ψ_r = 0 with the course along x).
+    #[default]
     AlignWithHeading,
 }
 
+/// `yaw_deg` ↔ [`YawMode`]: degrees in the scenario, radians in the planner.
+mod yaw_deg {
+    use super::YawMode;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(yaw: &YawMode, s: S) -> Result<S::Ok, S::Error> {
+        match yaw {
+            YawMode::Fixed(rad) => Some(rad.to_degrees()),
+            YawMode::AlignWithHeading => None,
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<YawMode, D::Error> {
+        Ok(match Option::<f64>::deserialize(d)? {
+            Some(deg) => YawMode::Fixed(deg.to_radians()),
+            None => YawMode::AlignWithHeading,
+        })
+    }
+}
+
 /// Planner parameters (thesis ch. 5 names). Validate with [`Ch5Params::validate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Ch5Params {
-    /// `V̄` [m/s]: cruise speed of eq. `equ:ch5:V0`. Default 0.5 (ch. 5 experiments).
+    /// `V̄` [m/s] (`V_bar`): cruise speed of eq. `equ:ch5:V0`. Default 0.5 (ch. 5
+    /// experiments).
+    #[serde(rename = "V_bar")]
     pub v_bar: f64,
-    /// `Ω_max` [1/s]: bound on ‖Ω‖ (eq. `equ:ch5:constraints2`). Default 5.0.
+    /// `Ω_max` [1/s] (`Omega_max`): bound on ‖Ω‖ (eq. `equ:ch5:constraints2`). Default 5.0.
+    #[serde(rename = "Omega_max")]
     pub omega_max: f64,
     /// `c_v` [m/s²]: speed-rate bound of eq. `equ:ch5:model3D`. Default 4.0.
     pub c_v: f64,
@@ -54,6 +92,7 @@ pub struct Ch5Params {
     /// `d₀` [m]: desired distance to the obstacle in M2. Default 0.5.
     pub d0: f64,
     /// `C` [m]: R1 threshold distance. Default 0.75. Must exceed `d₀ + ε`.
+    #[serde(rename = "C")]
     pub c: f64,
     /// `δ` [m]: saturation width of χ. Default 0.35.
     pub delta: f64,
@@ -66,8 +105,10 @@ pub struct Ch5Params {
     /// 0.1 rad (5.7°): the inward dip after R2 is ≲ (d₀+r)(1 − cos ε̄) ≈ 5 mm for a 0.5 m
     /// sphere, while ε̄ stays well above the heading change per 10 ms step (≈ 5 mrad).
     pub epsilon_bar: f64,
-    /// R1 tolerance [m]: R1 fires for `d ≤ C + r1_tolerance` (ch. 5 remark). Default
-    /// 0.02 m: four 10 ms steps at 0.5 m/s, robust to 30 Hz observations.
+    /// R1 tolerance [m] (`c_tolerance`): R1 fires for `d ≤ C + r1_tolerance` (ch. 5
+    /// remark). Default 0.02 m: four 10 ms steps at 0.5 m/s, robust to 30 Hz
+    /// observations.
+    #[serde(rename = "c_tolerance")]
     pub r1_tolerance: f64,
     /// Goal tolerance [m]: within it the goal counts as reached; `V₀ = 0`, `Ω = 0` until
     /// the goal moves. Default 0.01 m (the approach `V₀ = V̄ tanh(μ‖p_e‖)` is overdamped at
@@ -76,11 +117,14 @@ pub struct Ch5Params {
     /// Hover speed [m/s]: below it `s_r(0)` points at the goal instead of along `v(0)`
     /// (ch. 5 remark on initial conditions). Default 0.05 m/s.
     pub hover_speed: f64,
-    /// Enables mode M2; `false` gives pure pursuit only (for comparison runs). Default true.
+    /// Enables mode M2 (`avoidance`); `false` gives pure pursuit only (for comparison
+    /// runs). Default true.
+    #[serde(rename = "avoidance")]
     pub avoidance_enabled: bool,
     /// Source of `d`, `ḋ`. Default [`DistanceSource::ReferenceGradient`].
     pub distance_source: DistanceSource,
-    /// Reference yaw. Default `YawMode::Fixed(0.0)` (thesis experiments).
+    /// Reference yaw (`yaw_deg` [deg]). Default [`YawMode::AlignWithHeading`].
+    #[serde(rename = "yaw_deg", with = "yaw_deg", skip_serializing_if = "is_align")]
     pub yaw: YawMode,
 }
 
@@ -102,9 +146,13 @@ impl Default for Ch5Params {
             hover_speed: 0.05,
             avoidance_enabled: true,
             distance_source: DistanceSource::ReferenceGradient,
-            yaw: YawMode::Fixed(0.0),
+            yaw: YawMode::AlignWithHeading,
         }
     }
+}
+
+fn is_align(y: &YawMode) -> bool {
+    matches!(y, YawMode::AlignWithHeading)
 }
 
 /// A [`Ch5Params`] field out of its range.
@@ -189,12 +237,42 @@ impl Ch5Params {
         Ok(())
     }
 
+    /// [`Ch5Params::validate`] as a scenario [`FieldError`], the field under its
+    /// scenario name (`V_bar`, `C`, …).
+    pub fn check(&self) -> Result<(), FieldError> {
+        self.validate().map_err(
+            |Ch5ParamsError::Invalid {
+                 field,
+                 value,
+                 requirement,
+             }| {
+                FieldError::new(
+                    scenario_key(field),
+                    format!("{value}: must be {requirement}"),
+                )
+            },
+        )
+    }
+
     /// The speed-equation constants `(c_v, μ)` of the reference model.
     pub fn reference_model(&self) -> ReferenceModel {
         ReferenceModel {
             c_v: self.c_v,
             mu: self.mu,
         }
+    }
+}
+
+/// The scenario key of a [`Ch5Params`] field (its serde name).
+fn scenario_key(field: &str) -> &str {
+    match field {
+        "v_bar" => "V_bar",
+        "omega_max" => "Omega_max",
+        "c" => "C",
+        "r1_tolerance" => "c_tolerance",
+        "yaw" => "yaw_deg",
+        "avoidance_enabled" => "avoidance",
+        f => f,
     }
 }
 

@@ -12,7 +12,9 @@
 //! pure_pursuit        V₀, Ω_PP
 //! obstacle_avoidance  χ, σ_d, plane of avoidance, Γ, Ω_OA
 //! switching_rules     R1, R2, guard predicates
-//! ch5_params          Ch5Params (thesis names, ch. 5 defaults) + validation
+//! ch5_params          Ch5Params: the `[strategy]` table (thesis names, ch. 5 defaults,
+//!                     validation)
+//! strategies          the `[strategy] kind` registry (what `aviary check` runs)
 //! reactive_ch5        Ch5State, step(): mode machine and planner step
 //! node                PlanningNode: a scenario's planning role per frame (state +
 //!                     perception in, reference + mode-switch event out), no IPC
@@ -41,6 +43,7 @@ pub mod pure_pursuit;
 pub mod reactive_ch5;
 pub mod reference_model;
 pub mod steering_map;
+pub mod strategies;
 pub mod switching_rules;
 
 pub use ch5_params::{Ch5Params, Ch5ParamsError, DistanceSource, YawMode};

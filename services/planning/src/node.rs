@@ -31,10 +31,10 @@ use aviary_interfaces::msgs::{
     event_kind, Event, Header, Perception, State, TrajectoryReference, MODE_OBSTACLE_AVOIDANCE,
     MODE_PURE_PURSUIT,
 };
-use aviary_interfaces::scenario::{ReactiveCh5Config, Scenario, StrategyConfig};
+use aviary_interfaces::scenario::{Scenario, ScenarioError};
 use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
 
-use crate::ch5_params::{Ch5Params, Ch5ParamsError, YawMode};
+use crate::ch5_params::Ch5Params;
 use crate::reactive_ch5::{step, Ch5InitError, Ch5State, Mode, ObstacleObservation, PlannerInput};
 
 /// `Event::source` of the planner's mode-switch events.
@@ -44,9 +44,9 @@ pub const EVENT_SOURCE: &str = "planning";
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanningNodeError {
-    /// The scenario's `[strategy]` gives invalid planner parameters.
-    #[error("strategy parameters: {0}")]
-    Params(#[from] Ch5ParamsError),
+    /// The scenario's `[strategy]` is not a valid `reactive_ch5` table.
+    #[error("strategy: {0}")]
+    Strategy(#[from] ScenarioError),
 }
 
 pub use aviary_interfaces::schedule::UnknownVehicle;
@@ -78,30 +78,6 @@ pub struct PlanningOutput {
     pub mode_switch: Option<Event>,
 }
 
-/// The planner parameters of a `reactive_ch5` strategy table (thesis ch5 names;
-/// unlisted fields keep the [`Ch5Params`] defaults). Not validated.
-pub fn ch5_params(cfg: &ReactiveCh5Config) -> Ch5Params {
-    Ch5Params {
-        v_bar: cfg.v_bar,
-        omega_max: cfg.omega_max,
-        c_v: cfg.c_v,
-        mu: cfg.mu,
-        d0: cfg.d0,
-        c: cfg.c,
-        delta: cfg.delta,
-        gamma: cfg.gamma,
-        epsilon: cfg.epsilon,
-        epsilon_bar: cfg.epsilon_bar,
-        r1_tolerance: cfg.c_tolerance,
-        avoidance_enabled: cfg.avoidance,
-        yaw: match cfg.yaw_deg {
-            Some(deg) => YawMode::Fixed(deg.to_radians()),
-            None => YawMode::AlignWithHeading,
-        },
-        ..Ch5Params::default()
-    }
-}
-
 /// `TrajectoryReference::mode` of a planner mode.
 pub fn mode_code(m: Mode) -> u32 {
     match m {
@@ -129,9 +105,7 @@ impl PlanningNode {
     /// planner parameters.
     pub fn new(scenario: &Scenario) -> Result<Self, PlanningNodeError> {
         let schedule = Schedule::new(scenario);
-        let StrategyConfig::ReactiveCh5(cfg) = &scenario.strategy;
-        let params = ch5_params(cfg);
-        params.validate()?;
+        let params = crate::strategies::ch5_params(scenario)?;
         let n = scenario.vehicles.len();
         Ok(PlanningNode {
             params,
@@ -398,12 +372,16 @@ mod tests {
             Err(PlanningStepError::UnknownVehicle(err))
         );
 
-        let mut bad = sc.clone();
-        let StrategyConfig::ReactiveCh5(cfg) = &mut bad.strategy;
-        cfg.v_bar = -1.0;
+        let bad = DEFAULT.replace("V_bar = 0.5", "V_bar = -1.0");
+        let bad = Scenario::from_toml_str(&bad, "bad.toml").expect("the scenario layer accepts it");
         match PlanningNode::new(&bad) {
-            Err(PlanningNodeError::Params(Ch5ParamsError::Invalid { field, .. })) => {
-                assert_eq!(field, "v_bar")
+            Err(PlanningNodeError::Strategy(ScenarioError::Invalid { field, line, .. })) => {
+                assert_eq!(field, "strategy.V_bar");
+                let expected = DEFAULT
+                    .lines()
+                    .position(|l| l.starts_with("V_bar"))
+                    .map(|i| i + 1);
+                assert_eq!(line, expected);
             }
             other => panic!("{other:?}"),
         }

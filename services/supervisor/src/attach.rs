@@ -30,7 +30,7 @@ pub fn with_attached(base: &Scenario, attach: &Path) -> Result<Scenario> {
     let head = base.to_toml_string()?;
     let prefix_lines = head.lines().count() + 1;
     let combined = format!("{head}\n{text}");
-    Scenario::from_toml_str(&combined, &attach.display().to_string()).map_err(|e| {
+    crate::scenario_check::parse(&combined, &attach.display().to_string()).map_err(|e| {
         use aviary_interfaces::scenario::ScenarioError as E;
         let shift = |l: Option<usize>| l.map(|l| l.saturating_sub(prefix_lines));
         let e = match e {

@@ -8,5 +8,6 @@ pub mod recording;
 pub mod replay;
 pub mod resim;
 pub mod run;
+pub mod scenario_check;
 pub mod summary;
 pub mod topic;

@@ -5,12 +5,12 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::RunName;
 use aviary_supervisor::attach::with_attached;
 use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
 use aviary_supervisor::resim::{resim, ResimArgs};
 use aviary_supervisor::run::{run_scenario, RunRequest};
+use aviary_supervisor::scenario_check;
 use aviary_supervisor::topic::{topic, TopicCmd};
 use clap::{Parser, Subcommand};
 
@@ -77,7 +77,7 @@ enum Cmd {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Cmd::Check { scenario } => match Scenario::from_file(&scenario) {
+        Cmd::Check { scenario } => match scenario_check::load(&scenario) {
             Ok(s) => {
                 println!(
                     "{}: ok ({} vehicle(s))",
@@ -163,7 +163,7 @@ fn main() -> ExitCode {
             attach,
         } => {
             let path = scenario.unwrap_or_else(default_scenario);
-            let mut scenario = match Scenario::from_file(&path) {
+            let mut scenario = match scenario_check::load(&path) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("aviary: invalid scenario: {e}");

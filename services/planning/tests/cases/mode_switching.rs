@@ -308,15 +308,16 @@ fn init_rejects_bad_params_and_inputs() {
 }
 
 #[test]
-fn yaw_is_fixed_by_default_or_follows_the_heading() {
-    let params = Ch5Params::default();
+fn yaw_follows_the_heading_by_default_or_is_fixed() {
+    let params = Ch5Params {
+        yaw: aviary_planning::YawMode::Fixed(0.0),
+        ..Default::default()
+    };
     let mut state = cruising(&params);
     state.reference.heading = Vec3::new(0.0, 1.0, 0.0);
     assert_eq!(step(&mut state, &params, &input(None)).yaw, 0.0);
-    let aligned = Ch5Params {
-        yaw: aviary_planning::YawMode::AlignWithHeading,
-        ..Default::default()
-    };
+    let aligned = Ch5Params::default();
+    assert_eq!(aligned.yaw, aviary_planning::YawMode::AlignWithHeading);
     let mut state = cruising(&aligned);
     state.reference.heading = Vec3::new(0.0, 1.0, 0.0);
     let yaw = step(&mut state, &aligned, &input(None)).yaw;

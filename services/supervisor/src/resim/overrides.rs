@@ -1,5 +1,5 @@
 //! `--set KEY=VALUE` scenario overrides: a TOML dotted path and a TOML value, applied to
-//! the scenario text and re-validated through [`Scenario::from_toml_str`].
+//! the scenario text and re-validated through [`crate::scenario_check::parse`] (every crate's checks).
 
 use std::fmt;
 use std::str::FromStr;
@@ -191,7 +191,7 @@ fn without_line(e: ScenarioError) -> ScenarioError {
 }
 
 /// Parses and validates the scenario `text` (from `origin`), then applies each
-/// override in order, re-validating through [`Scenario::from_toml_str`] after each, so
+/// override in order, re-validating through [`crate::scenario_check::parse`] after each, so
 /// an error names the override that caused it (an unknown key is
 /// [`OverrideError::UnknownKey`]). Returns the effective scenario.
 pub fn apply_overrides(
@@ -199,7 +199,7 @@ pub fn apply_overrides(
     origin: &str,
     overrides: &[SetOverride],
 ) -> Result<Scenario, ResimError> {
-    let mut scenario = Scenario::from_toml_str(text, origin).map_err(ResimError::Scenario)?;
+    let mut scenario = crate::scenario_check::parse(text, origin).map_err(ResimError::Scenario)?;
     if overrides.is_empty() {
         return Ok(scenario);
     }
@@ -221,7 +221,7 @@ pub fn apply_overrides(
                 message: format!("cannot serialise: {e}"),
             },
         })?;
-        scenario = Scenario::from_toml_str(&edited, origin).map_err(|e| match e {
+        scenario = crate::scenario_check::parse(&edited, origin).map_err(|e| match e {
             ScenarioError::Parse { message, .. } if message.contains("unknown field") => {
                 OverrideError::UnknownKey {
                     key: ov.key.clone(),
@@ -271,7 +271,6 @@ fn apply_one(table: &mut toml::Table, ov: &SetOverride) -> Result<(), OverrideEr
 #[cfg(test)]
 mod tests {
     use super::*;
-    use aviary_interfaces::scenario::{ControlConfig, StrategyConfig};
 
     const DEFAULT: &str = include_str!("../../../../sim/scenarios/default.toml");
 
@@ -286,8 +285,9 @@ mod tests {
     }
 
     fn v_bar(s: &Scenario) -> f64 {
-        let StrategyConfig::ReactiveCh5(c) = &s.strategy;
-        c.v_bar
+        aviary_planning::strategies::ch5_params(s)
+            .expect("a ch5 strategy")
+            .v_bar
     }
 
     #[test]
@@ -337,7 +337,7 @@ mod tests {
         // Loose key case; integers where floats are expected.
         let s = apply(&["strategy.v_bar=1", "control.c1=[1,1,2]"]).expect("valid overrides");
         assert_eq!(v_bar(&s), 1.0);
-        let ControlConfig::SmcFlatness(g) = &s.control;
+        let g = aviary_control::controllers::smc_gains(&s).expect("smc gains");
         assert_eq!(g.c1, [1.0, 1.0, 2.0]);
         // Array elements; keys absent from the file but known to the scenario.
         let s = apply(&[

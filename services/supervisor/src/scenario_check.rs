@@ -1,0 +1,92 @@
+//! The whole validation of a scenario: the scenario layer's own checks
+//! ([`Scenario::from_toml_str`]), then every crate's validation of the sections it owns
+//! (`[strategy]` by planning, `[control]` by control). `aviary check`, `aviary run`,
+//! attach files and `resim --set` all go through here, so nothing they accept fails
+//! validation after the processes are spawned.
+
+use std::path::Path;
+
+use aviary_interfaces::scenario::{Scenario, ScenarioError};
+
+/// Every crate-owned check of a parsed scenario; the first error names its field and
+/// line.
+pub fn check(scenario: &Scenario) -> Result<(), ScenarioError> {
+    aviary_planning::strategies::check(scenario)?;
+    aviary_control::controllers::check(scenario)?;
+    Ok(())
+}
+
+/// Parses `text` (from `origin`) and runs every check.
+pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+    let scenario = Scenario::from_toml_str(text, origin)?;
+    check(&scenario)?;
+    Ok(scenario)
+}
+
+/// Reads, parses and checks a scenario file.
+pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+    let scenario = Scenario::from_file(path)?;
+    check(&scenario)?;
+    Ok(scenario)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn files(dir: &str) -> Vec<std::path::PathBuf> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .join(dir);
+        let mut out: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        out.sort();
+        out
+    }
+
+    /// Whether every role that parses a section of `s` accepts it.
+    fn roles_accept(s: &Scenario) -> Result<(), String> {
+        aviary_planning::PlanningNode::new(s).map_err(|e| e.to_string())?;
+        if s.control.is_some() {
+            aviary_control::ControlNode::new(s).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn what_check_accepts_every_role_accepts() {
+        let shipped = files("sim/scenarios");
+        assert!(shipped.len() >= 7, "{shipped:?}");
+        for path in shipped {
+            let s = load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            roles_accept(&s).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        }
+    }
+
+    #[test]
+    fn what_a_role_refuses_check_refuses_first() {
+        let fixtures = files("tests/data");
+        assert!(fixtures.len() >= 11, "{fixtures:?}");
+        for path in fixtures {
+            let err = load(&path).expect_err(&format!("{} must be refused", path.display()));
+            let msg = err.to_string();
+            let origin = format!("{}:", path.display());
+            assert!(msg.starts_with(&origin), "no line: {msg}");
+            assert!(
+                msg.contains("field `") || msg.contains("missing field"),
+                "{msg}"
+            );
+            // A fixture the scenario layer accepts fails in a role: check caught it.
+            if let Ok(s) = Scenario::from_file(&path) {
+                assert!(
+                    roles_accept(&s).is_err(),
+                    "{}: check refuses what roles accept",
+                    path.display()
+                );
+            }
+        }
+    }
+}
