@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod codegen;
 pub mod decode;
+pub mod geometry;
 pub mod math;
 pub mod msgs;
 pub mod roles;

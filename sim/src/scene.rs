@@ -34,6 +34,15 @@ pub fn world_from_config(cfg: &WorldConfig) -> Result<World, WorldError> {
                 radius: *radius,
                 half_height: *half_height,
             },
+            ObstacleConfig::Ellipsoid {
+                center,
+                semi_axes,
+                rotation_deg,
+            } => ObstacleShape::Ellipsoid {
+                center: Vec3::from(*center),
+                semi_axes: Vec3::from(*semi_axes),
+                rotation: aviary_interfaces::geometry::rotation_from_rpy_deg(*rotation_deg),
+            },
             ObstacleConfig::Mesh {
                 vertices,
                 triangles,

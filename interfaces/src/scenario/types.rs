@@ -192,6 +192,18 @@ pub enum ObstacleConfig {
         /// Half of the height [m].
         half_height: f64,
     },
+    /// Solid ellipsoid (thesis eq. `equ:ch4:ellipsoid`), exact.
+    Ellipsoid {
+        /// Centre, world ENU [m].
+        center: [f64; 3],
+        /// Semi-axis lengths a, b, c along the ellipsoid's own x, y, z axes [m], each > 0
+        /// (the thesis's principal axes are 2a, 2b, 2c).
+        semi_axes: [f64; 3],
+        /// Orientation as roll, pitch, yaw [deg]: R = Rz(yaw)·Ry(pitch)·Rx(roll),
+        /// ellipsoid → world (default 0: axes = world axes).
+        #[serde(default)]
+        rotation_deg: [f64; 3],
+    },
     Mesh {
         /// Vertices, world ENU [m].
         vertices: Vec<[f64; 3]>,

@@ -165,6 +165,17 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
                 c.positive(&at("radius"), *radius)?;
                 c.positive(&at("half_height"), *half_height)?;
             }
+            ObstacleConfig::Ellipsoid {
+                center,
+                semi_axes,
+                rotation_deg,
+            } => {
+                c.finite3(&at("center"), center)?;
+                for a in semi_axes {
+                    c.positive(&at("semi_axes"), *a)?;
+                }
+                c.finite3(&at("rotation_deg"), rotation_deg)?;
+            }
             ObstacleConfig::Mesh {
                 vertices,
                 triangles,
@@ -402,6 +413,16 @@ pub fn point_inside(o: &ObstacleConfig, p: [f64; 3]) -> bool {
             let v = d(p, *center);
             v[0] * v[0] + v[1] * v[1] < radius * radius && v[2].abs() < *half_height
         }
+        ObstacleConfig::Ellipsoid {
+            center,
+            semi_axes,
+            rotation_deg,
+        } => crate::geometry::Ellipsoid::new(
+            (*center).into(),
+            (*semi_axes).into(),
+            crate::geometry::rotation_from_rpy_deg(*rotation_deg),
+        )
+        .is_ok_and(|e| e.contains(&p.into())),
         ObstacleConfig::Mesh {
             vertices,
             triangles,

@@ -189,3 +189,60 @@ fn custom_processes_are_validated_with_field_and_line() {
         .to_string()
         .contains("duplicate process `geofence`"));
 }
+
+/// An ellipsoid obstacle placed first in `ch5_case1`.
+fn with_ellipsoid(ellipsoid: &str) -> String {
+    shipped("ch5_case1").replacen(
+        "[[world.obstacles]]",
+        &format!("[[world.obstacles]]\ntype = \"ellipsoid\"\n{ellipsoid}\n\n[[world.obstacles]]"),
+        1,
+    )
+}
+
+#[test]
+fn ellipsoid_obstacles_are_validated_with_field_and_line() {
+    let text = with_ellipsoid("center = [5.0, 3.0, -3.0]\nsemi_axes = [5.0, 0.0, 2.0]");
+    let msg = error_of(&text).to_string();
+    let line = line_of(&text, "semi_axes = [5.0, 0.0, 2.0]");
+    assert!(msg.contains("`world.obstacles[0].semi_axes`"), "{msg}");
+    assert!(
+        msg.contains(&format!("t.toml:{line}:")),
+        "line {line}: {msg}"
+    );
+    assert!(msg.contains("must be positive"), "{msg}");
+
+    let text = with_ellipsoid(
+        "center = [5.0, 3.0, -3.0]\nsemi_axes = [5.0, 7.0, 2.0]\nrotation_deg = [0.0, nan, 0.0]",
+    );
+    let msg = error_of(&text).to_string();
+    assert!(msg.contains("`world.obstacles[0].rotation_deg`"), "{msg}");
+    assert!(msg.contains(&format!("t.toml:{}:", line_of(&text, "rotation_deg"))));
+
+    // A goal inside a rotated ellipsoid (long axis turned onto the course) is refused;
+    // unrotated, the same ellipsoid misses it.
+    let around_goal = |yaw: f64| {
+        with_ellipsoid(&format!(
+            "center = [3.0, 8.0, 2.0]\nsemi_axes = [4.0, 0.5, 0.5]\nrotation_deg = [0.0, 0.0, {yaw:?}]"
+        ))
+    };
+    let msg = error_of(&around_goal(0.0)).to_string();
+    assert!(msg.contains("inside obstacle world.obstacles[0]"), "{msg}");
+    let rotated = Scenario::from_toml_str(&around_goal(90.0), "t.toml");
+    assert!(rotated.is_ok(), "{rotated:?}");
+}
+
+#[test]
+fn ellipsoid_rotation_defaults_to_zero_and_round_trips() {
+    let text = with_ellipsoid("center = [20.0, 20.0, 20.0]\nsemi_axes = [5.0, 7.0, 2.0]");
+    let s = Scenario::from_toml_str(&text, "t.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        s.world.obstacles[0],
+        aviary_interfaces::scenario::ObstacleConfig::Ellipsoid {
+            center: [20.0, 20.0, 20.0],
+            semi_axes: [5.0, 7.0, 2.0],
+            rotation_deg: [0.0; 3],
+        }
+    );
+    let again = s.to_toml_string().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(Scenario::from_toml_str(&again, "again.toml"), Ok(s));
+}

@@ -7,7 +7,10 @@
 //! are exactly those whose pixel lies in the set's central projection. For a box or a
 //! triangle that projection is the convex hull of its projected vertices (after
 //! clipping it to the half-space in front of the camera), and its bounding rectangle,
-//! widened by [`PIXEL_MARGIN`], is a superset of the pixels to test. Each (pixel,
+//! widened by [`PIXEL_MARGIN`], is a superset of the pixels to test. An analytic
+//! primitive (sphere, yawed box, z-cylinder, ellipsoid) is tested on the footprint of
+//! its world AABB, which holds it (for an ellipsoid the exact AABB of
+//! `Ellipsoid::aabb_half_extents`), so its footprint is a superset too. Each (pixel,
 //! triangle or primitive) pair is then decided by the same closed-form f64 test as the
 //! per-ray path, with the pixel's current nearest hit as `max_t`; a pair is skipped
 //! only when the thing's distance from the camera is already no closer than that hit.

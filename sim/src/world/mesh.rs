@@ -12,6 +12,7 @@ use super::mesh_bvh::MeshBvh;
 use super::ray::PreparedRay;
 
 /// A validated mesh obstacle.
+#[derive(Clone)]
 pub(crate) struct MeshObstacle {
     mesh: TriMesh,
     /// The ray-cast BVH (parry's serves the point queries); boxed to keep

@@ -65,6 +65,7 @@ struct Node4 {
 /// A 4-wide BVH with f32 boxes over items given by their f64 boxes (triangles of a
 /// mesh, or the world's obstacles): it only culls, the caller's leaf test decides.
 /// Immutable once built.
+#[derive(Clone)]
 pub(crate) struct Bvh4 {
     nodes: Vec<Node4>,
     /// The item (index into the boxes given to [`Bvh4::new`]) at each leaf slot, in
@@ -319,6 +320,7 @@ impl Bvh4 {
 }
 
 /// The ray-cast BVH of one mesh (immutable once built).
+#[derive(Clone)]
 pub(crate) struct MeshBvh {
     bvh: Bvh4,
     /// The triangles in the BVH's leaf order.

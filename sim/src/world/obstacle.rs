@@ -1,6 +1,7 @@
 //! Obstacle descriptions (raw, as a scenario states them) and their validation.
 
-use aviary_interfaces::math::Vec3;
+use aviary_interfaces::geometry::Ellipsoid;
+use aviary_interfaces::math::{Rot3, Vec3};
 
 /// One static obstacle, world frame ENU (z up), lengths in [m].
 ///
@@ -33,6 +34,18 @@ pub enum ObstacleShape {
         radius: f64,
         /// Half the height along z [m], > 0.
         half_height: f64,
+    },
+    /// Solid ellipsoid { x : ‖diag(1/a, 1/b, 1/c) Rᵀ(x − center)‖ ≤ 1 } (thesis eq.
+    /// `equ:ch4:ellipsoid`), exact (closed-form rays, exact nearest point; see
+    /// [`aviary_interfaces::geometry::Ellipsoid`]).
+    Ellipsoid {
+        /// Centre [m], world.
+        center: Vec3,
+        /// Semi-axis lengths (a, b, c) along the ellipsoid's own x, y, z axes [m],
+        /// each > 0 (the thesis's principal axes are 2a, 2b, 2c).
+        semi_axes: Vec3,
+        /// Orientation, ellipsoid → world (identity: axes = world axes).
+        rotation: Rot3,
     },
     /// Triangle mesh, vertices in the world frame [m].
     ///
@@ -68,6 +81,12 @@ pub enum ObstacleError {
         field: &'static str,
         /// The value found.
         value: f64,
+    },
+    /// A rotation matrix has a non-finite entry or is not a proper rotation.
+    #[error("{field} must be a finite rotation matrix (orthonormal, det 1)")]
+    NotRotation {
+        /// The offending field, e.g. `ellipsoid.rotation`.
+        field: &'static str,
     },
     /// `mesh.vertices` is empty.
     #[error("mesh.vertices is empty")]
@@ -139,10 +158,45 @@ impl ObstacleShape {
                 positive(*radius, "cylinder.radius")?;
                 positive(*half_height, "cylinder.half_height")
             }
+            Self::Ellipsoid {
+                center,
+                semi_axes,
+                rotation,
+            } => {
+                finite3(
+                    center,
+                    [
+                        "ellipsoid.center.x",
+                        "ellipsoid.center.y",
+                        "ellipsoid.center.z",
+                    ],
+                )?;
+                positive(semi_axes.x, "ellipsoid.semi_axes.x")?;
+                positive(semi_axes.y, "ellipsoid.semi_axes.y")?;
+                positive(semi_axes.z, "ellipsoid.semi_axes.z")?;
+                // Centre and semi-axes are checked above (with `ellipsoid.` names), so
+                // what `Ellipsoid::new` can still refuse is the rotation.
+                Ellipsoid::new(*center, *semi_axes, *rotation)
+                    .map(|_| ())
+                    .map_err(|_| ObstacleError::NotRotation {
+                        field: "ellipsoid.rotation",
+                    })
+            }
             Self::Mesh {
                 vertices,
                 triangles,
             } => validate_mesh(vertices, triangles),
+        }
+    }
+}
+
+impl From<Ellipsoid> for ObstacleShape {
+    /// The obstacle of a (checked) interfaces ellipsoid.
+    fn from(e: Ellipsoid) -> Self {
+        Self::Ellipsoid {
+            center: e.center,
+            semi_axes: e.semi_axes,
+            rotation: e.rotation,
         }
     }
 }

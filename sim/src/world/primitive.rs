@@ -1,6 +1,7 @@
 //! A compiled obstacle: the parry shape and pose used for point queries, and the data
 //! its closed-form ray test needs.
 
+use aviary_interfaces::geometry::Ellipsoid;
 use aviary_interfaces::math::{Point3, Pose, Quat, Vec3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::{PointProjection, PointQuery};
@@ -11,6 +12,7 @@ use super::obstacle::ObstacleShape;
 use super::ray::{self, PreparedRay};
 
 /// One obstacle ready for queries. Built only from a validated [`ObstacleShape`].
+#[derive(Clone)]
 pub(crate) enum Primitive {
     /// Closed form throughout (parry's `Ball` projects its own centre to NaN).
     Sphere {
@@ -33,6 +35,8 @@ pub(crate) enum Primitive {
         pose: Pose,
         cylinder: Cylinder,
     },
+    /// Closed form (rays) and Eberly's exact nearest point, from the interfaces type.
+    Ellipsoid(Ellipsoid),
     Mesh(MeshObstacle),
 }
 
@@ -70,6 +74,16 @@ impl Primitive {
                 pose: cylinder_pose(center),
                 cylinder: Cylinder::new(*half_height, *radius),
             },
+            // Validated: the fields are an ellipsoid as `Ellipsoid::new` would build it.
+            ObstacleShape::Ellipsoid {
+                center,
+                semi_axes,
+                rotation,
+            } => Self::Ellipsoid(Ellipsoid {
+                center: *center,
+                semi_axes: *semi_axes,
+                rotation: *rotation,
+            }),
             ObstacleShape::Mesh {
                 vertices,
                 triangles,
@@ -102,6 +116,9 @@ impl Primitive {
                 half_height,
                 ..
             } => around(center, Vec3::new(*radius, *radius, *half_height)),
+            // Widened by a relative 1e-12 against rounding: the box must hold every
+            // hit the closed-form ray test can report (the camera culls by it).
+            Self::Ellipsoid(e) => around(&e.center, e.aabb_half_extents() * (1.0 + 1e-12)),
             Self::Mesh(mesh) => mesh.aabb(),
         }
     }
@@ -124,6 +141,7 @@ impl Primitive {
                 half_height,
                 ..
             } => ray::z_cylinder(ray, center, *radius, *half_height, max_t),
+            Self::Ellipsoid(e) => ray::ellipsoid(ray, e, max_t),
             Self::Mesh(mesh) => mesh.cast_ray(ray, max_t),
         }
     }
@@ -144,6 +162,10 @@ impl Primitive {
             }
             Self::Box { pose, cuboid, .. } => signed(cuboid.project_point(pose, p, false)),
             Self::Cylinder { pose, cylinder, .. } => signed(cylinder.project_point(pose, p, false)),
+            Self::Ellipsoid(e) => {
+                let (distance, point) = e.project(&p.coords);
+                (distance, Point3::from(point))
+            }
             Self::Mesh(mesh) => mesh.project(p),
         }
     }
@@ -156,6 +178,7 @@ impl Primitive {
             }
             Self::Box { pose, cuboid, .. } => cuboid.contains_point(pose, p),
             Self::Cylinder { pose, cylinder, .. } => cylinder.contains_point(pose, p),
+            Self::Ellipsoid(e) => e.implicit(&p.coords) <= 0.0,
             Self::Mesh(mesh) => mesh.contains(p),
         }
     }

@@ -1,4 +1,5 @@
-//! Closed-form ray tests for the analytic primitives, AABB slabs and triangles.
+//! Closed-form ray tests for the analytic primitives (spheres, yawed boxes,
+//! z-cylinders, ellipsoids), AABB slabs and triangles.
 //!
 //! All tests use *solid* semantics: a ray whose origin is inside (or on) a solid hits
 //! it at t = 0. Every function takes a unit direction, so t is a distance [m], and
@@ -7,6 +8,7 @@
 //! parry routes cylinders through GJK; the closed form here is ~two orders of magnitude
 //! faster and is cross-checked against parry in the tests.
 
+use aviary_interfaces::geometry::Ellipsoid;
 use aviary_interfaces::math::Vec3;
 
 /// A ray with its componentwise inverse direction, prepared once for many slab tests.
@@ -85,6 +87,19 @@ pub(crate) fn sphere(ray: &PreparedRay, center: &Vec3, radius: f64, max_t: f64) 
     // Near root c / (−b + √disc): no cancellation when the origin is near the surface.
     let t = c / (disc.sqrt() - b);
     (t < max_t).then_some(t)
+}
+
+/// Ray vs solid ellipsoid: the closed-form interval of
+/// [`Ellipsoid::ray_interval`] (the quadratic in the frame scaled to the unit sphere),
+/// clipped to t ≥ 0. An origin inside or on the surface (h₁ ≤ 0) hits at 0.
+#[inline]
+pub(crate) fn ellipsoid(ray: &PreparedRay, e: &Ellipsoid, max_t: f64) -> Option<f64> {
+    if e.implicit(&ray.origin) <= 0.0 {
+        return (max_t > 0.0).then_some(0.0);
+    }
+    let (t_enter, t_exit) = e.ray_interval(&ray.origin, &ray.dir)?;
+    let t = t_enter.max(0.0);
+    (t_exit >= t && t < max_t).then_some(t)
 }
 
 /// Ray vs solid box with half extents `he`, rotated by yaw (cos, sin) about z at `center`.

@@ -57,10 +57,11 @@ pub struct Nearest {
 
 /// Static obstacles, world frame ENU. Immutable once built; all queries take `&self`.
 ///
-/// Analytic primitives (spheres, yawed boxes, z-cylinders) and meshes sit under one
-/// top-level parry [`Bvh`] over their AABBs for the point queries, and under a 4-wide
-/// f32-box BVH ([`Bvh4`]) over the same AABBs for rays; each mesh keeps its own parry
-/// BVH and its own ray BVH.
+/// Analytic primitives (spheres, yawed boxes, z-cylinders, ellipsoids) and meshes sit
+/// under one top-level parry [`Bvh`] over their AABBs for the point queries, and under
+/// a 4-wide f32-box BVH ([`Bvh4`]) over the same AABBs for rays; each mesh keeps its
+/// own parry BVH and its own ray BVH.
+#[derive(Clone)]
 pub struct World {
     obstacles: Vec<ObstacleShape>,
     primitives: Vec<Primitive>,
@@ -130,20 +131,26 @@ impl World {
     /// For every obstacle whose surface is within `range` [m] of `p`, its nearest point
     /// ("abstract sensing"). Appends to `out` in obstacle-index order.
     pub fn obstacles_within(&self, p: Vec3, range: f64, out: &mut Vec<Nearest>) {
+        let start = out.len();
+        self.for_each_within(p, range, |n| out.push(n));
+        out[start..].sort_by_key(|n| n.obstacle_index);
+    }
+
+    /// [`World::obstacles_within`] without the buffer: calls `f` for each obstacle
+    /// within `range` [m] of `p`, in the BVH's order (fixed for a world).
+    pub(crate) fn for_each_within(&self, p: Vec3, range: f64, mut f: impl FnMut(Nearest)) {
         let pt = Point3::from(p);
         let query = Aabb::new(pt, pt).loosened(range.max(0.0));
-        let start = out.len();
         for leaf in self.bvh.intersect_aabb(&query) {
             let (distance, point) = self.primitives[leaf as usize].project(&pt);
             if distance <= range {
-                out.push(Nearest {
+                f(Nearest {
                     distance,
                     point: point.coords,
                     obstacle_index: leaf as usize,
                 });
             }
         }
-        out[start..].sort_by_key(|n| n.obstacle_index);
     }
 
     /// True when `p` is inside (or on) any solid obstacle.

@@ -5,7 +5,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use aviary_interfaces::math::{Pose, Quat, Vec3};
+use aviary_interfaces::math::{Pose, Quat, Rot3, Vec3};
 use rand::Rng;
 use rand_pcg::Pcg64;
 
@@ -98,7 +98,7 @@ fn soup(rng: &mut Pcg64, c: Vec3, h: f64, n: u32, size: f64) -> ObstacleShape {
 
 fn random_primitive(rng: &mut Pcg64, c: Vec3, h: f64) -> ObstacleShape {
     let center = point_in(rng, c, h);
-    match rng.random_range(0..4) {
+    match rng.random_range(0..5) {
         0 => ObstacleShape::Sphere {
             center,
             radius: rng.random_range(0.1..1.5),
@@ -117,7 +117,21 @@ fn random_primitive(rng: &mut Pcg64, c: Vec3, h: f64) -> ObstacleShape {
             radius: rng.random_range(0.05..1.0),
             half_height: rng.random_range(0.1..2.0),
         },
-        _ => cube_mesh(center, rng.random_range(0.1..1.0), rng.random_bool(0.5)),
+        3 => cube_mesh(center, rng.random_range(0.1..1.0), rng.random_bool(0.5)),
+        _ => random_ellipsoid(rng, center),
+    }
+}
+
+/// An ellipsoid from needle to pancake, in any orientation.
+fn random_ellipsoid(rng: &mut Pcg64, center: Vec3) -> ObstacleShape {
+    ObstacleShape::Ellipsoid {
+        center,
+        semi_axes: Vec3::new(
+            rng.random_range(0.02..2.0),
+            rng.random_range(0.02..2.0),
+            rng.random_range(0.02..2.0),
+        ),
+        rotation: Rot3::from_scaled_axis(unit(rng) * rng.random_range(0.0..PI)),
     }
 }
 
@@ -196,6 +210,18 @@ fn awkward_cases_match_the_per_ray_capture() {
             radius: 0.5,
         },
         tube(Vec3::new(-3.0, 0.0, 0.0), 1.5, 6.0, 30, 20),
+        // A tilted pancake ellipsoid whose plane passes near the camera positions,
+        // and a needle.
+        ObstacleShape::Ellipsoid {
+            center: Vec3::new(0.0, -3.0, 0.0),
+            semi_axes: Vec3::new(6.0, 4.0, 0.01),
+            rotation: Rot3::from_euler_angles(0.05, -0.02, 0.3),
+        },
+        ObstacleShape::Ellipsoid {
+            center: Vec3::new(1.5, 1.5, 1.5),
+            semi_axes: Vec3::new(0.02, 0.03, 3.0),
+            rotation: Rot3::from_euler_angles(0.7, 0.2, 0.0),
+        },
     ])
     .expect("valid");
     let mut poses = vec![
@@ -213,6 +239,18 @@ fn awkward_cases_match_the_per_ray_capture() {
         // Within the near guard of the sphere, and inside it.
         Pose::from_parts(Vec3::new(2.4996, 0.0, 0.0).into(), Quat::identity()),
         Pose::from_parts(Vec3::new(3.1, 0.0, 0.0).into(), Quat::identity()),
+        // Inside the pancake, on its surface, and just outside its rim.
+        Pose::from_parts(Vec3::new(0.0, -3.0, 0.0).into(), Quat::identity()),
+        Pose::from_parts(
+            Vec3::new(0.0, -3.0, 0.01).into(),
+            Quat::from_euler_angles(0.0, 0.0, 0.0),
+        ),
+        Pose::from_parts(
+            (Vec3::new(0.0, -3.0, 0.0)
+                + Rot3::from_euler_angles(0.05, -0.02, 0.3) * Vec3::new(6.0005, 0.0, 0.0))
+            .into(),
+            Quat::from_euler_angles(0.0, 0.0, PI),
+        ),
         // On the tube wall.
         Pose::from_parts(
             Vec3::new(-1.0, 1.5, 0.0).into(),

@@ -1,8 +1,10 @@
 //! Tests of the world queries and the depth camera, against analytic answers and
 //! parry's generic queries.
 
+mod abstract_sensor;
 mod camera;
 mod camera_render;
+mod ellipsoids;
 mod queries;
 mod rays;
 mod validation;

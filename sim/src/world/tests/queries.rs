@@ -9,7 +9,12 @@ const N: usize = 2000;
 
 /// Every sample's nearest distance equals `sdf`, the reported point is at that distance,
 /// lies on the surface (sdf ≈ 0) and `contains` agrees with the sign.
-fn check_against_sdf(shape: ObstacleShape, sdf: impl Fn(Vec3) -> f64, c: Vec3, spread: f64) {
+pub(super) fn check_against_sdf(
+    shape: ObstacleShape,
+    sdf: impl Fn(Vec3) -> f64,
+    c: Vec3,
+    spread: f64,
+) {
     let world = World::new(vec![shape]).expect("valid shape");
     let mut rng = rng(7);
     for _ in 0..N {

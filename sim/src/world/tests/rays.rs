@@ -1,7 +1,7 @@
 //! Ray casting: closed forms against parry, the BVH against brute force, and the
 //! semantics of rays starting inside a shape.
 
-use aviary_interfaces::math::{Point3, Pose, Quat, Vec3};
+use aviary_interfaces::math::{Point3, Pose, Quat, Rot3, Vec3};
 use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, TriMesh};
 
@@ -135,10 +135,15 @@ fn bvh_ray_cast_matches_brute_force() {
     let mut shapes = Vec::new();
     for k in 0..60 {
         let center = point_in(&mut rng, Vec3::zeros(), 10.0);
-        shapes.push(match k % 4 {
+        shapes.push(match k % 5 {
             0 => ObstacleShape::Sphere {
                 center,
                 radius: 0.5 + (k as f64) * 0.02,
+            },
+            4 => ObstacleShape::Ellipsoid {
+                center,
+                semi_axes: Vec3::new(1.2, 0.3, 0.7),
+                rotation: Rot3::from_euler_angles(k as f64, 0.5 * k as f64, 0.2 * k as f64),
             },
             1 => ObstacleShape::Box {
                 center,
@@ -193,8 +198,13 @@ fn top_level_ray_bvh_matches_brute_force_on_random_scenes() {
         for k in 0..n {
             let center = point_in(&mut rng, Vec3::new(7.0, -3.0, 2.0), spread);
             let r = size * (0.2 + (k % 5) as f64 * 0.3);
-            shapes.push(match k % 4 {
+            shapes.push(match k % 5 {
                 0 => ObstacleShape::Sphere { center, radius: r },
+                4 => ObstacleShape::Ellipsoid {
+                    center,
+                    semi_axes: Vec3::new(r, 0.2 * r, 1.3 * r),
+                    rotation: Rot3::from_euler_angles(k as f64, 1.0, -(k as f64)),
+                },
                 1 => ObstacleShape::Box {
                     center,
                     half_extents: Vec3::new(r, 0.5 * r, 0.8 * r),
@@ -261,6 +271,11 @@ fn ray_from_inside_a_solid_hits_at_zero() {
             half_height: 1.0,
         },
         cube_mesh(c + Vec3::new(0.0, 0.0, 5.0), 1.0, true),
+        ObstacleShape::Ellipsoid {
+            center: c + Vec3::new(0.0, 0.0, -5.0),
+            semi_axes: Vec3::new(1.0, 0.5, 0.4),
+            rotation: Rot3::from_euler_angles(0.3, 0.2, 0.1),
+        },
     ])
     .expect("valid");
     let mut rng = rng(6);
@@ -269,6 +284,13 @@ fn ray_from_inside_a_solid_hits_at_zero() {
         for _ in 0..100 {
             assert_eq!(world.cast_ray(inside, unit(&mut rng), 10.0), Some(0.0));
         }
+    }
+    let inside_ellipsoid = c + Vec3::new(0.1, 0.1, -5.1);
+    for _ in 0..100 {
+        assert_eq!(
+            world.cast_ray(inside_ellipsoid, unit(&mut rng), 10.0),
+            Some(0.0)
+        );
     }
     let inside_mesh = c + Vec3::new(0.3, -0.2, 5.1);
     assert!(world.contains(inside_mesh));

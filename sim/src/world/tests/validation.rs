@@ -1,6 +1,6 @@
 //! Bad input is refused with an error naming the field.
 
-use aviary_interfaces::math::Vec3;
+use aviary_interfaces::math::{Mat3, Rot3, Vec3};
 
 use crate::world::{
     DepthCamera, DepthCameraError, DepthCameraParams, ObstacleError, ObstacleShape, World,
@@ -78,6 +78,62 @@ fn obstacle_errors_name_the_field() {
             ..
         })
     ));
+}
+
+#[test]
+fn ellipsoid_errors_name_the_field() {
+    let ellipsoid = |center: Vec3, semi_axes: Vec3, rotation: Rot3| ObstacleShape::Ellipsoid {
+        center,
+        semi_axes,
+        rotation,
+    };
+    let ok = Vec3::new(5.0, 7.0, 2.0);
+    let field = |shape: ObstacleShape| match shape.validate() {
+        Err(ObstacleError::NotFinite { field, .. })
+        | Err(ObstacleError::NotPositive { field, .. })
+        | Err(ObstacleError::NotRotation { field }) => field,
+        Ok(()) => "ok",
+        Err(e) => panic!("unexpected {e}"),
+    };
+    let r = Rot3::from_euler_angles(0.1, 0.2, 0.3);
+    assert_eq!(field(ellipsoid(Vec3::zeros(), ok, r)), "ok");
+    assert_eq!(
+        field(ellipsoid(Vec3::zeros(), Vec3::new(5.0, 0.0, 2.0), r)),
+        "ellipsoid.semi_axes.y"
+    );
+    assert_eq!(
+        field(ellipsoid(Vec3::zeros(), Vec3::new(5.0, 7.0, -2.0), r)),
+        "ellipsoid.semi_axes.z"
+    );
+    assert_eq!(
+        field(ellipsoid(Vec3::zeros(), Vec3::new(f64::NAN, 7.0, 2.0), r)),
+        "ellipsoid.semi_axes.x"
+    );
+    assert_eq!(
+        field(ellipsoid(Vec3::new(0.0, 0.0, f64::INFINITY), ok, r)),
+        "ellipsoid.center.z"
+    );
+    let nan = Rot3::from_matrix_unchecked(Mat3::from_element(f64::NAN));
+    assert_eq!(
+        field(ellipsoid(Vec3::zeros(), ok, nan)),
+        "ellipsoid.rotation"
+    );
+    let scaled = Rot3::from_matrix_unchecked(Mat3::identity() * 2.0);
+    assert_eq!(
+        field(ellipsoid(Vec3::zeros(), ok, scaled)),
+        "ellipsoid.rotation"
+    );
+    let err = World::new(vec![
+        sphere(1.0),
+        ellipsoid(Vec3::zeros(), Vec3::zeros(), r),
+    ])
+    .err()
+    .map(|e| e.to_string())
+    .unwrap_or_default();
+    assert!(
+        err.contains("obstacles[1]") && err.contains("ellipsoid.semi_axes.x"),
+        "{err}"
+    );
 }
 
 #[test]
