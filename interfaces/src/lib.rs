@@ -13,6 +13,7 @@ pub mod scenario;
 pub mod schedule;
 pub mod schema;
 pub mod topics;
+pub mod vehicles;
 pub mod zero_copy;
 
 pub use nalgebra;

@@ -1,9 +1,8 @@
 //! Building the simulator's world and vehicles from a scenario.
 
 use aviary_interfaces::math::{Quat, Vec3};
-use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, Preset, WorldConfig};
+use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, WorldConfig};
 
-use crate::dynamics::QuadrotorParams;
 use crate::world::{DepthCameraParams, ObstacleShape, World, WorldError};
 
 /// The world of a scenario.
@@ -55,13 +54,7 @@ pub fn world_from_config(cfg: &WorldConfig) -> Result<World, WorldError> {
     World::new(shapes)
 }
 
-/// Quadrotor parameters of a preset.
-pub fn preset_params(p: Preset) -> QuadrotorParams {
-    match p {
-        Preset::Crazyflie => QuadrotorParams::crazyflie(),
-        Preset::Research1kg => QuadrotorParams::research_1kg(),
-    }
-}
+pub use aviary_interfaces::vehicles::preset_params;
 
 /// Depth camera parameters of a vehicle's camera config.
 pub fn camera_params(c: &CameraConfig) -> DepthCameraParams {

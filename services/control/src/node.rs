@@ -28,7 +28,7 @@ use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{quat_to_array, AttitudeThrust, Header, State, TrajectoryReference};
 use aviary_interfaces::scenario::{Scenario, ScenarioError, VehicleConfig};
 use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
-use aviary_sim::scene::preset_params;
+use aviary_interfaces::vehicles::preset_params;
 
 use crate::controllers::SmcGains;
 use crate::kinematics::{ReferencePoint, VehicleKinematics};

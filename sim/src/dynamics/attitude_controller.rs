@@ -20,8 +20,8 @@
 use aviary_interfaces::math::{Mat3, Quat, Vec3};
 
 use super::mixer;
-use super::params::QuadrotorParams;
 use super::state::QuadrotorState;
+use aviary_interfaces::vehicles::QuadrotorParams;
 
 /// Setpoint of the attitude controller (what an offboard position controller sends).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -17,7 +17,7 @@
 
 use aviary_interfaces::math::Vec3;
 
-use super::params::QuadrotorParams;
+use aviary_interfaces::vehicles::QuadrotorParams;
 
 /// Spin of each rotor about body +z: +1 counter-clockwise, −1 clockwise (seen from above).
 pub const ROTOR_SPIN: [f64; 4] = [1.0, -1.0, 1.0, -1.0];

@@ -9,12 +9,12 @@
 
 pub mod attitude_controller;
 pub mod mixer;
-pub mod params;
 pub mod rigid_body;
 pub mod rk4;
 pub mod state;
 
 pub use attitude_controller::{AttitudeController, AttitudeGains, AttitudeSetpoint};
-pub use params::{ParamsError, QuadrotorParams};
+/// The parameters live with the vehicle descriptions in `aviary_interfaces::vehicles`.
+pub use aviary_interfaces::vehicles::{ParamsError, QuadrotorParams};
 pub use rigid_body::{angular_acceleration, linear_acceleration, step, StepError};
 pub use state::QuadrotorState;

@@ -15,9 +15,9 @@
 use aviary_interfaces::math::{e3, nalgebra, Quat, Vec3};
 
 use super::mixer;
-use super::params::QuadrotorParams;
 use super::rk4::rk4_step;
 use super::state::QuadrotorState;
+use aviary_interfaces::vehicles::QuadrotorParams;
 
 /// The state packed for the integrator: p (0..3), v (3..6), quaternion coords
 /// (x, y, z, w) (6..10), ω (10..13), rotor speeds (13..17).

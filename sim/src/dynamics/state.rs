@@ -2,7 +2,7 @@
 
 use aviary_interfaces::math::{Quat, Vec3};
 
-use super::params::QuadrotorParams;
+use aviary_interfaces::vehicles::QuadrotorParams;
 
 /// Full rigid-body-plus-rotor state of one quadrotor; the dynamics step advances it,
 /// nothing else is hidden anywhere.

@@ -1,6 +1,6 @@
 //! Physical parameters of one quadrotor, with cited presets.
 
-use aviary_interfaces::math::{Vec3, GRAVITY};
+use crate::math::{Vec3, GRAVITY};
 
 /// Physical parameters of an X-configuration quadrotor.
 ///
