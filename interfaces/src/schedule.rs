@@ -59,6 +59,19 @@ impl Schedule {
         self.camera_periods.get(v).copied().unwrap_or(1)
     }
 
+    /// Period [frames] of a topic of `cadence` for vehicle `v`; `None` for topics with
+    /// no schedule (sporadic, final) and for those on every clock frame.
+    pub fn period_of(&self, cadence: crate::topics::Cadence, v: usize) -> Option<u64> {
+        use crate::topics::Cadence as C;
+        match cadence {
+            C::State => Some(self.state_period),
+            C::Camera => Some(self.camera_period(v)),
+            C::Planning => Some(self.planning_period),
+            C::Control => Some(self.control_period),
+            C::ClockFrames | C::Sporadic | C::Final => None,
+        }
+    }
+
     /// Whether the sim publishes anything (clock, states, clouds) at `frame`.
     pub fn publishes_at(&self, frame: u64) -> bool {
         Self::due(self.state_period, frame)

@@ -4,6 +4,7 @@
 
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schedule::Schedule;
+use aviary_interfaces::topics::{TopicKind, TopicSpec, TABLE};
 
 /// A lockstep participant: a built-in role or a custom `[[process]]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -31,23 +32,28 @@ impl std::fmt::Display for Who {
     }
 }
 
+/// One lockstep output of the topic table (`lockstep_output` rows: perception,
+/// reference, command): the latest frame seen per vehicle and who publishes it.
+#[derive(Debug, Clone)]
+pub struct Output {
+    pub spec: &'static TopicSpec,
+    /// Latest frame received per vehicle.
+    pub latest: Vec<Option<u64>>,
+    /// Who publishes it per vehicle (a custom process granted the topic, or the
+    /// table's built-in role).
+    pub owners: Vec<Who>,
+}
+
 /// Latest output frame seen from every participant, per vehicle.
 #[derive(Debug, Clone)]
 pub struct Progress {
-    /// Latest perception frame per vehicle.
-    pub perception: Vec<Option<u64>>,
-    /// Latest reference frame per vehicle.
-    pub reference: Vec<Option<u64>>,
-    /// Latest command frame per vehicle.
-    pub command: Vec<Option<u64>>,
+    /// The lockstep outputs, in chain order (the topic table's order).
+    pub outputs: Vec<Output>,
     /// Latest clock frame the recorder acknowledged.
     pub recorder: Option<u64>,
     /// Latest clock frame each custom lockstep participant acknowledged.
     pub participants: Vec<Option<u64>>,
     participant_names: Vec<String>,
-    /// Who publishes each vehicle's perception, reference and command (a custom
-    /// process granted the topic, or the built-in role).
-    owners: [Vec<Who>; 3],
 }
 
 /// A participant's output that is due but missing.
@@ -70,20 +76,42 @@ impl std::fmt::Display for Missing {
 }
 
 impl Progress {
-    /// Bookkeeping for `vehicles` vehicles served by the built-in roles only.
+    /// Bookkeeping for `vehicles` vehicles served by the built-in roles only: one
+    /// [`Output`] per `lockstep_output` row of the topic table.
     pub fn new(vehicles: usize) -> Self {
+        let outputs = TABLE
+            .iter()
+            .filter(|s| s.lockstep_output)
+            .map(|spec| Output {
+                spec,
+                latest: vec![None; vehicles],
+                owners: vec![spec.role().map_or(Who::Process(String::new()), Who::Role); vehicles],
+            })
+            .collect();
         Progress {
-            perception: vec![None; vehicles],
-            reference: vec![None; vehicles],
-            command: vec![None; vehicles],
+            outputs,
             recorder: None,
             participants: Vec::new(),
             participant_names: Vec::new(),
-            owners: [
-                vec![Who::Role(Role::Sensing); vehicles],
-                vec![Who::Role(Role::Planning); vehicles],
-                vec![Who::Role(Role::Control); vehicles],
-            ],
+        }
+    }
+
+    /// The output of topic `kind`, if it is a lockstep output.
+    pub fn output_mut(&mut self, kind: TopicKind) -> Option<&mut Output> {
+        self.outputs.iter_mut().find(|o| o.spec.kind == kind)
+    }
+
+    /// Records that vehicle `v`'s output of `kind` for `frame` arrived.
+    pub fn observe(&mut self, kind: TopicKind, v: usize, frame: u64) {
+        if let Some(slot) = self.output_mut(kind).and_then(|o| o.latest.get_mut(v)) {
+            *slot = Some(frame);
+        }
+    }
+
+    /// Vehicle `v`'s output of `kind` is published by `who`.
+    pub fn set_owner(&mut self, kind: TopicKind, v: usize, who: Who) {
+        if let Some(slot) = self.output_mut(kind).and_then(|o| o.owners.get_mut(v)) {
+            *slot = who;
         }
     }
 
@@ -92,13 +120,6 @@ impl Progress {
         self.participants = vec![None; names.len()];
         self.participant_names = names.to_vec();
         self
-    }
-
-    /// Vehicle `v`'s perception (0), reference (1) or command (2) is published by `who`.
-    pub fn set_owner(&mut self, output: usize, v: usize, who: Who) {
-        if let Some(slot) = self.owners.get_mut(output).and_then(|o| o.get_mut(v)) {
-            *slot = who;
-        }
     }
 
     /// The oldest acknowledged clock frame over the recorder and every participant
@@ -159,45 +180,34 @@ impl Progress {
         recorder_need: Option<u64>,
         final_catch_up: bool,
     ) -> Option<Missing> {
-        let control_frame = Schedule::due(s.control_period, k);
-        if control_frame || final_catch_up {
+        // A frame where the last link of the chain (the command the sim consumes) is
+        // due: everything it depends on must be there.
+        let trigger = self
+            .outputs
+            .last()
+            .and_then(|o| s.period_of(o.spec.cadence, 0))
+            .is_some_and(|p| Schedule::due(p, k));
+        if trigger || final_catch_up {
             // At the final frame nothing is published, so the last due frames are < k.
             let at = if final_catch_up {
                 k.saturating_sub(1)
             } else {
                 k
             };
-            for v in 0..self.command.len() {
-                let need = Schedule::last_due(s.camera_period(v), at);
-                if Self::behind(self.perception[v], need) {
-                    return Some(Missing {
-                        role: self.owners[0][v].clone(),
-                        vehicle: Some(v),
-                        frame: need,
-                        what: "perception",
-                    });
-                }
-            }
-            for v in 0..self.command.len() {
-                let need = Schedule::last_due(s.planning_period, at);
-                if Self::behind(self.reference[v], need) {
-                    return Some(Missing {
-                        role: self.owners[1][v].clone(),
-                        vehicle: Some(v),
-                        frame: need,
-                        what: "reference",
-                    });
-                }
-            }
-            for v in 0..self.command.len() {
-                let need = Schedule::last_due(s.control_period, at);
-                if Self::behind(self.command[v], need) {
-                    return Some(Missing {
-                        role: self.owners[2][v].clone(),
-                        vehicle: Some(v),
-                        frame: need,
-                        what: "command",
-                    });
+            for out in &self.outputs {
+                for (v, latest) in out.latest.iter().enumerate() {
+                    let Some(period) = s.period_of(out.spec.cadence, v) else {
+                        continue;
+                    };
+                    let need = Schedule::last_due(period, at);
+                    if Self::behind(*latest, need) {
+                        return Some(Missing {
+                            role: out.owners[v].clone(),
+                            vehicle: Some(v),
+                            frame: need,
+                            what: out.spec.kind.name(),
+                        });
+                    }
                 }
             }
         }
@@ -260,18 +270,18 @@ mod tests {
             p.missing(&s, 70, None, false).map(|m| m.role),
             Some(Who::Role(Role::Sensing))
         );
-        p.perception[0] = Some(66);
+        p.observe(TopicKind::Perception, 0, 66);
         let m = p.missing(&s, 70, None, false).expect("planning due");
         assert_eq!((m.role, m.frame), (Who::Role(Role::Planning), 70));
-        p.reference[0] = Some(70);
+        p.observe(TopicKind::Reference, 0, 70);
         assert_eq!(
             p.missing(&s, 70, None, false).map(|m| m.role),
             Some(Who::Role(Role::Control))
         );
-        p.command[0] = Some(70);
+        p.observe(TopicKind::Command, 0, 70);
         assert_eq!(p.missing(&s, 70, None, false), None);
         // An older perception is not enough.
-        p.perception[0] = Some(33);
+        p.observe(TopicKind::Perception, 0, 33);
         assert_eq!(
             p.missing(&s, 70, None, false).map(|m| m.role),
             Some(Who::Role(Role::Sensing))
@@ -282,12 +292,12 @@ mod tests {
     fn final_catch_up_needs_the_last_outputs() {
         let s = schedule();
         let mut p = Progress::new(1);
-        p.perception[0] = Some(99);
-        p.reference[0] = Some(100);
-        p.command[0] = Some(100);
+        p.observe(TopicKind::Perception, 0, 99);
+        p.observe(TopicKind::Reference, 0, 100);
+        p.observe(TopicKind::Command, 0, 100);
         // Final frame 101: last camera frame 99, last planning/control frame 100.
         assert_eq!(p.missing(&s, 101, None, true), None);
-        p.perception[0] = Some(66);
+        p.observe(TopicKind::Perception, 0, 66);
         assert_eq!(p.missing(&s, 101, None, true).map(|m| m.frame), Some(99));
     }
 
@@ -324,9 +334,9 @@ mod tests {
     fn a_handed_over_output_blames_its_owner() {
         let s = schedule();
         let mut p = Progress::new(1);
-        p.set_owner(2, 0, Who::Process("my-controller".into()));
-        p.perception[0] = Some(66);
-        p.reference[0] = Some(70);
+        p.set_owner(TopicKind::Command, 0, Who::Process("my-controller".into()));
+        p.observe(TopicKind::Perception, 0, 66);
+        p.observe(TopicKind::Reference, 0, 70);
         assert_eq!(
             p.missing(&s, 70, None, false).map(|m| m.role),
             Some(Who::Process("my-controller".into()))

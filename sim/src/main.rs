@@ -14,6 +14,7 @@ use aviary_interfaces::msgs::{
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schedule::Schedule;
+use aviary_interfaces::topics::TopicKind;
 use aviary_sim::lockstep::{Missing, Progress, Who};
 use aviary_sim::scene::world_from_config;
 use aviary_sim::vehicle::SimVehicle;
@@ -128,15 +129,16 @@ fn run() -> Result<()> {
     // Who publishes each vehicle's commands (named in rejections).
     let command_source: Vec<String> = (0..n)
         .map(|v| {
-            sc.granted(&format!("v{v}/command"))
+            sc.granted(&t.command(v as u32).relative())
                 .map_or_else(|| Role::Control.name().to_string(), |p| p.name.clone())
         })
         .collect();
     // Outputs handed over to custom processes blame them when late.
-    for v in 0..n {
-        for (i, what) in ["perception", "reference", "command"].iter().enumerate() {
-            if let Some(p) = sc.granted(&format!("v{v}/{what}")) {
-                progress.set_owner(i, v, Who::Process(p.name.clone()));
+    for out in progress.outputs.clone() {
+        for v in 0..n {
+            let topic = t.of_spec::<()>(out.spec, Some(v as u32), None);
+            if let Some(p) = sc.granted(topic.relative()) {
+                progress.set_owner(out.spec.kind, v, Who::Process(p.name.clone()));
             }
         }
     }
@@ -182,10 +184,12 @@ fn run() -> Result<()> {
                 p.drain(|a| progress.participants[i] = Some(a.header.frame))?;
             }
             for v in 0..n {
-                perceptions[v].drain(|m| progress.perception[v] = Some(m.header.frame))?;
-                references[v].drain(|m| progress.reference[v] = Some(m.header.frame))?;
+                perceptions[v]
+                    .drain(|m| progress.observe(TopicKind::Perception, v, m.header.frame))?;
+                references[v]
+                    .drain(|m| progress.observe(TopicKind::Reference, v, m.header.frame))?;
                 commands[v].drain(|m| {
-                    progress.command[v] = Some(m.header.frame);
+                    progress.observe(TopicKind::Command, v, m.header.frame);
                     pending_cmd[v] = Some(m);
                 })?;
             }

@@ -51,12 +51,9 @@ pub fn cloud_schema_text() -> String {
 
 /// Layout hash of the cloud message (header and element layouts).
 pub fn cloud_layout_hash() -> u64 {
-    let text = format!(
-        "{}|[{}]",
-        CloudHeader::schema().canonical(),
-        Point::schema().canonical()
-    );
-    aviary_interfaces::schema::fnv1a64(text.as_bytes())
+    aviary_interfaces::topics::TopicKind::Cloud
+        .spec()
+        .layout_hash()
 }
 
 #[cfg(test)]

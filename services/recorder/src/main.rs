@@ -8,15 +8,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use aviary_interfaces::bus::{
-    exit_on_error, waitset, ProcessContext, Subscriber, WaitOutcome, Waiter,
+    exit_on_error, waitset, CloudSubscriber, ProcessContext, Subscriber, WaitOutcome, Waiter,
 };
 use aviary_interfaces::msgs::{
     event_kind, Ack, CloudHeader, Event, Header, Point, Stamped, RUN_LEVEL,
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schema::{ros2msg_text, Schema};
+use aviary_interfaces::topics::{AnyTopic, Cloud, TopicKind};
+use aviary_interfaces::with_message_type;
 use aviary_interfaces::zero_copy::PlainOldDataWithoutPadding;
-use aviary_recorder::encoding::cloud_layout_hash;
 use aviary_recorder::{
     cloud_schema_text, encode_cdr, encode_cloud_cdr, ChannelSpec, McapRecorder, SequenceTracker,
 };
@@ -58,6 +59,76 @@ impl Sink {
         }
         Ok(())
     }
+}
+
+/// One recorded channel, whatever its message type.
+trait Drain {
+    /// Writes everything received since the last call.
+    fn drain(&self, sink: &mut Sink) -> Result<()>;
+}
+
+impl<T> Drain for Recorded<T>
+where
+    T: Stamped + PlainOldDataWithoutPadding + std::fmt::Debug + Copy + 'static,
+{
+    fn drain(&self, sink: &mut Sink) -> Result<()> {
+        sink.drain(self)
+    }
+}
+
+/// A recorded point-cloud channel.
+struct RecordedCloud {
+    sub: CloudSubscriber,
+    channel: u16,
+    name: String,
+}
+
+impl Drain for RecordedCloud {
+    fn drain(&self, sink: &mut Sink) -> Result<()> {
+        loop {
+            let mut res = Ok(());
+            let got = self.sub.receive_with(|h, pts| {
+                res = (|| -> Result<()> {
+                    sink.seq
+                        .observe(self.channel, &self.name, 0, h.header.seq)?;
+                    encode_cloud_cdr(h, pts, &mut sink.buf);
+                    sink.mcap
+                        .write(self.channel, h.header.seq, h.header.stamp_ns, &sink.buf)?;
+                    Ok(())
+                })();
+            })?;
+            res?;
+            if !got {
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// Subscribes to `topic` (of any row of the topic table) and adds its channel.
+fn open_any(
+    ctx: &ProcessContext,
+    topic: &AnyTopic,
+    mcap: &mut McapRecorder,
+) -> Result<Box<dyn Drain>> {
+    with_message_type!(topic.kind, T => {
+        Ok(Box::new(open(ctx, &topic.typed::<T>(), mcap)?) as Box<dyn Drain>)
+    }, slice => {
+        let ct = topic.typed::<Cloud>();
+        let sub = ctx.bus.cloud_subscriber(&ct)?;
+        let channel = mcap.add_channel(&ChannelSpec {
+            topic: ct.channel.clone(),
+            schema_name: "aviary_msgs/msg/PointCloud".to_string(),
+            schema_text: cloud_schema_text(),
+            type_name: format!(
+                "[{}] + {}",
+                Point::schema().type_name,
+                CloudHeader::schema().type_name
+            ),
+            layout_hash: topic.kind.spec().layout_hash(),
+        })?;
+        Ok(Box::new(RecordedCloud { sub, channel, name: ct.channel.clone() }) as Box<dyn Drain>)
+    })
 }
 
 fn main() {
@@ -105,36 +176,21 @@ fn run() -> Result<()> {
     );
     mcap.metadata("aviary.run", meta)?;
 
-    // Subscribers first (their listeners exist before anyone publishes).
+    // Subscribers first (their listeners exist before anyone publishes): every
+    // recorded row of the topic table, run-level ones then each vehicle's.
     let clock = open(&ctx, &t.clock(), &mut mcap)?;
-    let run_events = open(&ctx, &t.run_events(), &mut mcap)?;
-    let stats = open(&ctx, &t.stats(), &mut mcap)?;
-    let mut states = Vec::new();
-    let mut perceptions = Vec::new();
-    let mut references = Vec::new();
-    let mut commands = Vec::new();
-    let mut events = Vec::new();
-    let mut clouds = Vec::new();
-    for v in 0..t.vehicles() {
-        states.push(open(&ctx, &t.state(v), &mut mcap)?);
-        perceptions.push(open(&ctx, &t.perception(v), &mut mcap)?);
-        references.push(open(&ctx, &t.reference(v), &mut mcap)?);
-        commands.push(open(&ctx, &t.command(v), &mut mcap)?);
-        events.push(open(&ctx, &t.vehicle_events(v), &mut mcap)?);
-        let ct = t.cloud(v);
-        let sub = ctx.bus.cloud_subscriber(&ct)?;
-        let channel = mcap.add_channel(&ChannelSpec {
-            topic: ct.channel.clone(),
-            schema_name: "aviary_msgs/msg/PointCloud".to_string(),
-            schema_text: cloud_schema_text(),
-            type_name: format!(
-                "[{}] + {}",
-                Point::schema().type_name,
-                CloudHeader::schema().type_name
-            ),
-            layout_hash: cloud_layout_hash(),
-        })?;
-        clouds.push((sub, channel, ct.channel.clone()));
+    let mut run_level: Vec<Box<dyn Drain>> = Vec::new();
+    let mut per_vehicle: Vec<Vec<Box<dyn Drain>>> = (0..t.vehicles()).map(|_| Vec::new()).collect();
+    for topic in t.all() {
+        let spec = topic.kind.spec();
+        if !spec.recorded || topic.kind == TopicKind::Clock {
+            continue;
+        }
+        let drain = open_any(&ctx, &topic, &mut mcap)?;
+        match topic.vehicle {
+            Some(v) => per_vehicle[v as usize].push(drain),
+            None => run_level.push(drain),
+        }
     }
     let mut ack = ctx.bus.publisher(&t.recorder_ack())?;
     let mut fault = ctx.bus.publisher(&t.run_events())?;
@@ -179,35 +235,13 @@ fn run() -> Result<()> {
                 latest = Some(c.header);
                 final_frame |= c.is_final();
             }
-            sink.drain(&run_events)?;
-            sink.drain(&stats)?;
-            for v in 0..states.len() {
-                sink.drain(&states[v])?;
-                let (sub, channel, name) = &clouds[v];
-                loop {
-                    let mut res = Ok(());
-                    let got = sub.receive_with(|h, pts| {
-                        res = (|| -> Result<()> {
-                            sink.seq.observe(*channel, name, 0, h.header.seq)?;
-                            encode_cloud_cdr(h, pts, &mut sink.buf);
-                            sink.mcap.write(
-                                *channel,
-                                h.header.seq,
-                                h.header.stamp_ns,
-                                &sink.buf,
-                            )?;
-                            Ok(())
-                        })();
-                    })?;
-                    res?;
-                    if !got {
-                        break;
-                    }
+            for d in &run_level {
+                d.drain(&mut sink)?;
+            }
+            for channels in &per_vehicle {
+                for d in channels {
+                    d.drain(&mut sink)?;
                 }
-                sink.drain(&perceptions[v])?;
-                sink.drain(&references[v])?;
-                sink.drain(&commands[v])?;
-                sink.drain(&events[v])?;
             }
             if last_flush.elapsed() >= Duration::from_secs(1) {
                 sink.mcap.flush()?;

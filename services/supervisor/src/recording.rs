@@ -6,8 +6,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
-use aviary_interfaces::topics::{parse_relative, RelativeTopic, TopicKind};
-use aviary_recorder::encoding::cloud_layout_hash;
+use aviary_interfaces::topics::{parse_relative, RelativeTopic, TopicKind, TABLE};
 
 /// A recording could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -73,27 +72,18 @@ pub struct Recording {
     pub channels: BTreeMap<String, u64>,
 }
 
-/// Causal order of messages of the same frame (as the lockstep produces them).
-fn rank(kind: TopicKind) -> u8 {
-    match kind {
-        TopicKind::Clock => 0,
-        TopicKind::State => 1,
-        TopicKind::Cloud => 2,
-        TopicKind::Perception => 3,
-        TopicKind::Reference => 4,
-        TopicKind::Command => 5,
-        TopicKind::Events => 6,
-        TopicKind::Stats => 7,
-        _ => 8,
-    }
+/// Causal order of messages of the same frame (as the lockstep produces them): the
+/// order of the topic table's rows.
+fn rank(kind: TopicKind) -> usize {
+    TABLE
+        .iter()
+        .position(|s| s.kind == kind)
+        .unwrap_or(TABLE.len())
 }
 
 /// Layout hash this build expects on a channel of `kind`.
 pub fn expected_layout(kind: TopicKind) -> u64 {
-    match kind {
-        TopicKind::Cloud => cloud_layout_hash(),
-        k => k.schema().layout_hash(),
-    }
+    kind.spec().layout_hash()
 }
 
 /// Name of the metadata record the recorder writes (run, seed, scenario_toml, …).

@@ -161,22 +161,17 @@ fn sinks(
             eprintln!("aviary: not replaying `{rel}`: granted to an attached process");
             continue;
         }
-        let Some(t) = aviary_interfaces::topics::parse_relative(rel) else {
+        let Some((spec, v, process)) = aviary_interfaces::topics::parse_spec(rel) else {
             continue;
         };
-        let v = t.vehicle.unwrap_or(0);
-        let sink = match t.kind {
-            TopicKind::Clock => fixed(bus, &topics.clock())?,
-            TopicKind::State => fixed(bus, &topics.state(v))?,
-            TopicKind::Cloud => cloud(bus, &topics.cloud(v))?,
-            TopicKind::Perception => fixed(bus, &topics.perception(v))?,
-            TopicKind::Reference => fixed(bus, &topics.reference(v))?,
-            TopicKind::Command => fixed(bus, &topics.command(v))?,
-            TopicKind::Events if t.vehicle.is_some() => fixed(bus, &topics.vehicle_events(v))?,
-            TopicKind::Events => fixed(bus, &topics.run_events())?,
-            TopicKind::Stats => fixed(bus, &topics.stats())?,
-            _ => continue,
-        };
+        // Acknowledgements are live bookkeeping, never replayed.
+        if !spec.recorded {
+            continue;
+        }
+        let topic = topics.of_spec::<()>(spec, v, process.as_deref()).erased();
+        let sink = aviary_interfaces::with_message_type!(spec.kind, T => {
+            fixed(bus, &topic.typed::<T>())?
+        }, slice => cloud(bus, &topic.typed())?);
         out.insert(ch.clone(), sink);
     }
     Ok(out)

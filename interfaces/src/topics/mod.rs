@@ -9,6 +9,10 @@
 
 use std::marker::PhantomData;
 
+mod table;
+
+pub use table::{Cadence, Grant, Publisher, Scope, TopicKind, TopicSpec, TABLE};
+
 use crate::msgs::{
     Ack, AttitudeThrust, Clock, Event, Perception, RunStats, State, TrajectoryReference,
 };
@@ -85,46 +89,6 @@ pub struct Qos {
     pub max_slice_len: usize,
 }
 
-/// What a topic carries (used by the recorder and tools).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum TopicKind {
-    Clock,
-    State,
-    Cloud,
-    Perception,
-    Reference,
-    Command,
-    Events,
-    RecorderAck,
-    Stats,
-    /// A custom lockstep participant's acknowledgements (`proc/<name>/ack`).
-    ProcessAck,
-}
-
-impl TopicKind {
-    /// Schema of one message (of one element, for clouds).
-    pub fn schema(self) -> &'static crate::schema::MessageSchema {
-        use crate::schema::Schema;
-        match self {
-            TopicKind::Clock => Clock::schema(),
-            TopicKind::State => State::schema(),
-            TopicKind::Cloud => crate::msgs::Point::schema(),
-            TopicKind::Perception => Perception::schema(),
-            TopicKind::Reference => TrajectoryReference::schema(),
-            TopicKind::Command => AttitudeThrust::schema(),
-            TopicKind::Events => Event::schema(),
-            TopicKind::RecorderAck | TopicKind::ProcessAck => Ack::schema(),
-            TopicKind::Stats => RunStats::schema(),
-        }
-    }
-
-    /// iceoryx2 payload type name of this kind's topics (the element type for clouds).
-    pub fn type_name(self) -> &'static str {
-        self.schema().type_name
-    }
-}
-
 /// A topic name relative to its run (`v0/state`, `clock`, `proc/geofence/ack`),
 /// parsed: what it carries and for which vehicle.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -136,61 +100,28 @@ pub struct RelativeTopic {
 }
 
 /// Parses a relative topic name (also accepts a leading `/`, the recording channel
-/// form). `None` if it is not one of Aviary's topics.
+/// form) against the [`TABLE`]. `None` if it is not one of Aviary's topics.
 pub fn parse_relative(rel: &str) -> Option<RelativeTopic> {
-    let rel = rel.strip_prefix('/').unwrap_or(rel);
-    let plain = |kind| {
-        Some(RelativeTopic {
-            kind,
-            vehicle: None,
-            process: None,
-        })
-    };
-    match rel {
-        "clock" => return plain(TopicKind::Clock),
-        "events" => return plain(TopicKind::Events),
-        "recorder/ack" => return plain(TopicKind::RecorderAck),
-        "stats" => return plain(TopicKind::Stats),
-        _ => {}
-    }
-    let (head, tail) = rel.split_once('/')?;
-    if head == "proc" {
-        let name = tail.strip_suffix("/ack")?;
-        return (!name.is_empty() && !name.contains('/')).then(|| RelativeTopic {
-            kind: TopicKind::ProcessAck,
-            vehicle: None,
-            process: Some(name.to_string()),
-        });
-    }
-    let digits = head.strip_prefix('v')?;
-    if digits.is_empty() || digits.len() > 6 || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    let vehicle: u32 = digits.parse().ok()?;
-    let kind = match tail {
-        "state" => TopicKind::State,
-        "cloud" => TopicKind::Cloud,
-        "perception" => TopicKind::Perception,
-        "reference" => TopicKind::Reference,
-        "command" => TopicKind::Command,
-        "events" => TopicKind::Events,
-        _ => return None,
-    };
-    Some(RelativeTopic {
-        kind,
-        vehicle: Some(vehicle),
-        process: None,
+    parse_spec(rel).map(|(spec, vehicle, process)| RelativeTopic {
+        kind: spec.kind,
+        vehicle,
+        process,
     })
+}
+
+/// The [`TABLE`] row of a relative name, with the vehicle and process it names.
+pub fn parse_spec(rel: &str) -> Option<(&'static TopicSpec, Option<u32>, Option<String>)> {
+    let rel = rel.strip_prefix('/').unwrap_or(rel);
+    TABLE
+        .iter()
+        .find_map(|spec| table::match_pattern(spec.pattern, rel).map(|(v, p)| (spec, v, p)))
 }
 
 /// Whether a custom process may be granted a topic of this kind: outputs of the
 /// built-in services (handed over) and event topics (shared). The clock, vehicle state
 /// and clouds belong to the sim; acknowledgements and statistics to their owners.
 pub fn grantable(kind: TopicKind) -> bool {
-    matches!(
-        kind,
-        TopicKind::Perception | TopicKind::Reference | TopicKind::Command | TopicKind::Events
-    )
+    kind.spec().grant != Grant::No
 }
 
 /// A typed topic: name, recording channel, QoS, vehicle.
@@ -216,6 +147,22 @@ pub struct AnyTopic {
     pub channel: String,
     pub kind: TopicKind,
     pub vehicle: Option<u32>,
+    pub qos: Qos,
+}
+
+impl AnyTopic {
+    /// This topic with its message type restored (pick `T` with
+    /// [`with_message_type!`](crate::with_message_type)).
+    pub fn typed<T>(&self) -> Topic<T> {
+        Topic {
+            name: self.name.clone(),
+            channel: self.channel.clone(),
+            qos: self.qos,
+            kind: self.kind,
+            vehicle: self.vehicle,
+            _t: PhantomData,
+        }
+    }
 }
 
 impl<T> Topic<T> {
@@ -230,12 +177,18 @@ impl<T> Topic<T> {
         }
     }
 
+    /// The name relative to the run (`v0/command`), as scenarios grant it.
+    pub fn relative(&self) -> &str {
+        self.channel.trim_start_matches('/')
+    }
+
     pub fn erased(&self) -> AnyTopic {
         AnyTopic {
             name: self.name.clone(),
             channel: self.channel.clone(),
             kind: self.kind,
             vehicle: self.vehicle,
+            qos: self.qos,
         }
     }
 }
@@ -306,13 +259,8 @@ impl Topics {
 
     /// The acknowledgement topic of custom process `name` (a lockstep participant).
     pub fn process_ack(&self, name: &str) -> Topic<Ack> {
-        Topic::new(
-            &self.run,
-            format!("proc/{name}/ack"),
-            self.clock_qos(1),
-            TopicKind::ProcessAck,
-            None,
-        )
+        let spec = TopicKind::ProcessAck.spec();
+        self.of_spec(spec, None, Some(name))
     }
 
     /// Number of vehicles.
@@ -372,115 +320,101 @@ impl Topics {
         self.state_period.min(cam).max(1)
     }
 
+    /// QoS of `spec`'s topic `rel` (of vehicle `v`), from its cadence, publishers and
+    /// grants.
+    fn spec_qos(&self, spec: &TopicSpec, v: Option<u32>, rel: &str) -> Qos {
+        let publishers = match (spec.grant, spec.publisher) {
+            (Grant::Shared, p) => p.builtin_slots() + self.granted(rel),
+            (_, p) => p.builtin_slots(),
+        };
+        let period = match spec.cadence {
+            Cadence::ClockFrames => return self.clock_qos(publishers),
+            Cadence::State => self.state_period,
+            Cadence::Camera => self.camera_period(v.unwrap_or(0)),
+            Cadence::Planning => self.planning_period,
+            Cadence::Control => self.control_period,
+            Cadence::Sporadic => 1,
+            Cadence::Final => 1000,
+        };
+        let mut q = self.qos(period, publishers);
+        if spec.cadence == Cadence::Sporadic {
+            q.buffer = q.buffer.max(64);
+        }
+        if spec.slice_header.is_some() {
+            q.max_subscribers = 8;
+            q.max_slice_len = self.max_cloud_points;
+        }
+        q
+    }
+
+    /// The topic of table row `spec` for vehicle `v` / process `name`.
+    pub fn of_spec<T>(&self, spec: &TopicSpec, v: Option<u32>, name: Option<&str>) -> Topic<T> {
+        let rel = table::fill_pattern(spec.pattern, v, name);
+        let qos = self.spec_qos(spec, v, &rel);
+        let vehicle = (spec.scope == Scope::Vehicle).then(|| v.unwrap_or(0));
+        Topic::new(&self.run, rel, qos, spec.kind, vehicle)
+    }
+
+    /// The topic of the row of `kind` in `scope` (run or vehicle level).
+    fn of_kind<T>(&self, kind: TopicKind, v: Option<u32>) -> Topic<T> {
+        let scope = if v.is_some() {
+            Scope::Vehicle
+        } else {
+            Scope::Run
+        };
+        let spec = TABLE
+            .iter()
+            .find(|s| s.kind == kind && s.scope == scope)
+            .unwrap_or(kind.spec());
+        self.of_spec(spec, v, None)
+    }
+
     /// Run clock (published on every frame where anything is due).
     pub fn clock(&self) -> Topic<Clock> {
-        Topic::new(
-            &self.run,
-            "clock".into(),
-            self.clock_qos(1),
-            TopicKind::Clock,
-            None,
-        )
+        self.of_kind(TopicKind::Clock, None)
     }
 
     /// Run-level events (faults, run end).
     pub fn run_events(&self) -> Topic<Event> {
-        let mut q = self.qos(1, 2 + self.granted("events"));
-        q.buffer = q.buffer.max(64);
-        Topic::new(&self.run, "events".into(), q, TopicKind::Events, None)
+        self.of_kind(TopicKind::Events, None)
     }
 
     /// Recorder acknowledgements.
     pub fn recorder_ack(&self) -> Topic<Ack> {
-        Topic::new(
-            &self.run,
-            "recorder/ack".into(),
-            self.clock_qos(1),
-            TopicKind::RecorderAck,
-            None,
-        )
+        self.of_kind(TopicKind::RecorderAck, None)
     }
 
     /// End-of-run statistics.
     pub fn stats(&self) -> Topic<RunStats> {
-        Topic::new(
-            &self.run,
-            "stats".into(),
-            self.qos(1000, 1),
-            TopicKind::Stats,
-            None,
-        )
+        self.of_kind(TopicKind::Stats, None)
     }
 
     pub fn state(&self, v: u32) -> Topic<State> {
-        Topic::new(
-            &self.run,
-            format!("v{v}/state"),
-            self.qos(self.state_period, 1),
-            TopicKind::State,
-            Some(v),
-        )
+        self.of_kind(TopicKind::State, Some(v))
     }
 
     pub fn cloud(&self, v: u32) -> Topic<Cloud> {
-        let period = self.camera_periods.get(v as usize).copied().unwrap_or(1);
-        let mut q = self.qos(period, 1);
-        q.max_subscribers = 8;
-        q.max_slice_len = self.max_cloud_points;
-        Topic::new(
-            &self.run,
-            format!("v{v}/cloud"),
-            q,
-            TopicKind::Cloud,
-            Some(v),
-        )
+        self.of_kind(TopicKind::Cloud, Some(v))
     }
 
     pub fn perception(&self, v: u32) -> Topic<Perception> {
-        let period = self.camera_periods.get(v as usize).copied().unwrap_or(1);
-        Topic::new(
-            &self.run,
-            format!("v{v}/perception"),
-            self.qos(period, 1),
-            TopicKind::Perception,
-            Some(v),
-        )
+        self.of_kind(TopicKind::Perception, Some(v))
     }
 
     pub fn reference(&self, v: u32) -> Topic<TrajectoryReference> {
-        Topic::new(
-            &self.run,
-            format!("v{v}/reference"),
-            self.qos(self.planning_period, 1),
-            TopicKind::Reference,
-            Some(v),
-        )
+        self.of_kind(TopicKind::Reference, Some(v))
     }
 
     /// The vehicle's command topic: exactly one publisher slot (the built-in control,
     /// or the custom process granted it, which then replaces control for this vehicle;
     /// perception and reference are handed over the same way).
     pub fn command(&self, v: u32) -> Topic<AttitudeThrust> {
-        Topic::new(
-            &self.run,
-            format!("v{v}/command"),
-            self.qos(self.control_period, 1),
-            TopicKind::Command,
-            Some(v),
-        )
+        self.of_kind(TopicKind::Command, Some(v))
     }
 
     /// Per-vehicle events (mode switches, goal reached, collisions).
     pub fn vehicle_events(&self, v: u32) -> Topic<Event> {
-        let mut q = self.qos(1, 2 + self.granted(&format!("v{v}/events")));
-        q.buffer = q.buffer.max(64);
-        Topic::new(
-            &self.run,
-            format!("v{v}/events"),
-            q,
-            TopicKind::Events,
-            Some(v),
-        )
+        self.of_kind(TopicKind::Events, Some(v))
     }
 
     /// Event service the processes notify once their ports exist.
@@ -493,24 +427,24 @@ impl Topics {
         format!("aviary/{}/start", self.run)
     }
 
-    /// Every data topic of the run (what the recorder records).
+    /// Every data topic of the run (what the recorder records), row by row of the
+    /// [`TABLE`].
     pub fn all(&self) -> Vec<AnyTopic> {
-        let mut out = vec![
-            self.clock().erased(),
-            self.run_events().erased(),
-            self.recorder_ack().erased(),
-            self.stats().erased(),
-        ];
-        for v in 0..self.vehicles {
-            out.push(self.state(v).erased());
-            out.push(self.cloud(v).erased());
-            out.push(self.perception(v).erased());
-            out.push(self.reference(v).erased());
-            out.push(self.command(v).erased());
-            out.push(self.vehicle_events(v).erased());
-        }
-        for p in &self.participants {
-            out.push(self.process_ack(p).erased());
+        let mut out = Vec::new();
+        for spec in TABLE {
+            match spec.scope {
+                Scope::Run => out.push(self.of_spec::<()>(spec, None, None).erased()),
+                Scope::Vehicle => {
+                    for v in 0..self.vehicles {
+                        out.push(self.of_spec::<()>(spec, Some(v), None).erased());
+                    }
+                }
+                Scope::Process => {
+                    for p in &self.participants {
+                        out.push(self.of_spec::<()>(spec, None, Some(p)).erased());
+                    }
+                }
+            }
         }
         out
     }
