@@ -15,6 +15,9 @@
 //! safe_direction      i_T from the silhouette around the goal direction, or override
 //! sensing_params      SensingParams + validation
 //! perceive            SensingState, CloudInput, Perception, perceive()
+//! obstacle_clusters   Euclidean clustering of world points into obstacles (ch. 4)
+//! ellipsoid_fit       ellipsoid per obstacle: Li–Griffiths fit, MVEE bound fallback
+//! tangent_direction   T_i of eq. equ:ch4:optProblem, random tangent, heading test
 //! ```
 
 #![warn(missing_docs)]
@@ -22,17 +25,29 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod distance_rate;
+pub mod ellipsoid_fit;
 pub mod nearest_obstacle;
+pub mod obstacle_clusters;
 pub mod obstacle_memory;
 pub mod perceive;
 pub mod safe_direction;
 pub mod sensing_params;
 pub mod sensor_cloud;
+pub mod tangent_direction;
 
 pub use distance_rate::{DistanceRate, DistanceRateParams};
+pub use ellipsoid_fit::{
+    fit_ellipsoid, EllipsoidFit, EllipsoidFitError, EllipsoidFitParams, EllipsoidFitParamsError,
+    FitMethod, MIN_FIT_POINTS,
+};
 pub use nearest_obstacle::nearest_point;
+pub use obstacle_clusters::{cluster_points, ClusterParams, ClusterParamsError, ObstacleCluster};
 pub use obstacle_memory::{MemoryParams, ObstacleMemory};
 pub use perceive::{perceive, CloudInput, Perception, SensingState};
 pub use safe_direction::{goal_direction, safe_direction, SafeDirectionParams};
 pub use sensing_params::{SensingParams, SensingParamsError};
 pub use sensor_cloud::to_world;
+pub use tangent_direction::{
+    heading_intersects, random_tangent_direction, tangent_direction, ContactCircle,
+    TangentDirection, TangentError,
+};

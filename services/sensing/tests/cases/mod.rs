@@ -1,5 +1,9 @@
 mod camera;
+mod clusters;
 mod direction;
+mod ellipsoids;
+mod fit;
 mod memory;
 mod nearest;
 mod rate;
+mod tangent;
