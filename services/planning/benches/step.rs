@@ -1,5 +1,5 @@
 //! Planner benchmark (issue 4 §4): one step of the thesis ch5 reactive trajectory
-//! generator, in ns.
+//! generator and of the ch4 navigation law, in ns.
 //!
 //! - `planning_step/{pure_pursuit,r1_switch,obstacle_avoidance}`: the law,
 //!   [`aviary_planning::step`] (rules R1/R2, pure pursuit or the avoidance law,
@@ -9,6 +9,11 @@
 //!   per planning frame, [`PlanningNode::push_state`] + [`PlanningNode::next_output`]
 //!   (input join, the law, the reference message), on a cloned node (the clone is not
 //!   timed).
+//!
+//! - `ch4_step/{pure_pursuit,r1_switch,obstacle_avoidance}`: one step of the thesis ch4
+//!   law, [`aviary_planning::reactive_ch4::step`], on a 2 m sphere scene with the ch. 4
+//!   parameters (module `ch4_scene`), plus `ch4_step/ch5_baseline`, the ch5
+//!   `obstacle_avoidance` step again, as the same-run baseline.
 //!
 //! Inputs come from the default scenario (`sim/scenarios/default.toml`: start
 //! (0, 0, 2), goal (0, 8, 2), a 0.5 m sphere at (0, 4, 2), i_T = (0, 2, −1), its
@@ -256,12 +261,136 @@ fn planning_benches(c: &mut Criterion) {
     group.finish();
 }
 
+/// Chapter-4 bench scene (thesis ch. 4 values, `Ch4Params::default()`): a 2 m sphere at
+/// (0, 8, 0) on the course from (0, 0, 0.3) to G = (0, 16, 0.3), flown by the
+/// nonholonomic model of eq. `equ:ch4:model3D` at 100 Hz with an exact observation (d,
+/// ḋ, nearest point, the tangent of minimal angle, the heading test).
+mod ch4_scene {
+    use aviary_interfaces::math::Vec3;
+    use aviary_planning::reactive_ch4::step;
+    use aviary_planning::{Ch4Input, Ch4Observation, Ch4Params, Ch4State, Mode};
+    use aviary_sim::dynamics::nonholonomic3d::{
+        self, Nonholonomic3dInput, Nonholonomic3dLimits, Nonholonomic3dState,
+    };
+
+    pub const DT: f64 = 0.01;
+    const CENTRE: Vec3 = Vec3::new(0.0, 8.0, 0.0);
+    const RADIUS: f64 = 2.0;
+    const START: Vec3 = Vec3::new(0.0, 0.0, 0.3);
+    pub const GOAL: Vec3 = Vec3::new(0.0, 16.0, 0.3);
+
+    fn observe(s: &Vec3, a: &Vec3, speed: f64) -> Ch4Observation {
+        let rel = s - CENTRE;
+        let grad = rel / rel.norm();
+        let axis = -grad;
+        let beta = (RADIUS / rel.norm()).asin();
+        let side = (a - axis * axis.dot(a))
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vec3::z);
+        let along = (CENTRE - s).dot(a);
+        let miss2 = rel.norm_squared() - along * along;
+        Ch4Observation {
+            distance: rel.norm() - RADIUS,
+            distance_rate: speed * a.dot(&grad),
+            nearest_point: CENTRE + grad * RADIUS,
+            tangent: axis * beta.cos() + side * beta.sin(),
+            obstacle_id: 0,
+            heading_intersects: along > 0.0 && miss2 < RADIUS * RADIUS,
+        }
+    }
+
+    /// A strategy state and the input of the step benchmarked from it.
+    #[derive(Clone, Copy)]
+    pub struct Sample {
+        pub state: Ch4State,
+        pub input: Ch4Input,
+    }
+
+    /// Flies the scene; returns the samples at 0.3 s (pursuit, the sphere seen beyond
+    /// C), at R1 (builds the plane of avoidance) and 0.5 s after R1 (the law).
+    pub fn samples(params: &Ch4Params) -> [Sample; 3] {
+        let limits = Nonholonomic3dLimits {
+            v_max: params.v_bar,
+            u_bar: params.u_bar,
+        };
+        let mut vehicle = Nonholonomic3dState {
+            position: START,
+            heading: (GOAL - START).normalize(),
+        };
+        let mut state = Ch4State::new();
+        let (mut pursuit, mut switch) = (None, None);
+        for k in 0..10_000 {
+            let (s, a) = (vehicle.position, vehicle.heading);
+            let input = Ch4Input {
+                position: s,
+                heading: a,
+                goal: GOAL,
+                dt: DT,
+                obstacle: Some(observe(&s, &a, params.v_bar)),
+            };
+            let sample = Sample { state, input };
+            let out = step(&mut state, params, &input);
+            if k == 30 {
+                assert_eq!(out.mode, Mode::PurePursuit);
+                pursuit = Some(sample);
+            }
+            match switch {
+                Some((at, r1)) if k == at + 50 => {
+                    assert_eq!(out.mode, Mode::ObstacleAvoidance, "still avoiding");
+                    return [pursuit.expect("set"), r1, sample];
+                }
+                None if out.mode == Mode::ObstacleAvoidance => switch = Some((k, sample)),
+                _ => {}
+            }
+            let u = Nonholonomic3dInput {
+                speed: out.speed,
+                turn_rate: out.turn_rate,
+            };
+            nonholonomic3d::step(&limits, &mut vehicle, &u, DT).expect("feasible input");
+        }
+        panic!("R1 never fired on the ch4 bench scene")
+    }
+}
+
+/// `ch4_step/{pure_pursuit,r1_switch,obstacle_avoidance}`: one step of the thesis ch4
+/// law, [`aviary_planning::reactive_ch4::step`] (rules, pursuit or the avoidance law in
+/// the plane of avoidance), from a fixed state and input; `ch4_step/ch5_baseline` is
+/// the ch5 `obstacle_avoidance` step of `planning_step`, repeated in this group as the
+/// same-run baseline.
+fn ch4_benches(c: &mut Criterion) {
+    let params = aviary_planning::Ch4Params::default();
+    params.validate().expect("valid ch4 parameters");
+    let mut group = c.benchmark_group("ch4_step");
+    for (name, sample) in ["pure_pursuit", "r1_switch", "obstacle_avoidance"]
+        .into_iter()
+        .zip(ch4_scene::samples(&params))
+    {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                let mut state = black_box(sample.state);
+                aviary_planning::reactive_ch4::step(&mut state, &params, black_box(&sample.input))
+            })
+        });
+    }
+    let sc = scenario();
+    let ch5 = aviary_planning::strategies::ch5_params(&sc).expect("valid strategy");
+    let dt = PlanningNode::new(&sc).expect("valid strategy").dt();
+    let [_, _, baseline] = law_samples(&sc, &ch5, dt);
+    group.bench_function("ch5_baseline", |b| {
+        b.iter(|| {
+            let mut state = black_box(baseline.state);
+            step(&mut state, &ch5, black_box(&baseline.input))
+        })
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     // Shorter than criterion's 3 s + 5 s so that all the benches run in about 2 min.
     config = Criterion::default()
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    targets = planning_benches
+    targets = planning_benches, ch4_benches
 }
 criterion_main!(benches);

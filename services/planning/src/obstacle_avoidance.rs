@@ -25,7 +25,10 @@
 //! intersects the obstacle", since a convex obstacle lies beyond its tangent plane at the
 //! nearest point — and `Γ = −1` otherwise. Re-evaluating Γ along the manoeuvre would flip
 //! the turn each time the obstacle passes abeam, while the side of the obstacle relative to
-//! `i_n(t)` does not change as the vehicle follows its boundary.
+//! `i_n(t)` does not change as the vehicle follows its boundary. For a heading that misses
+//! the obstacle this rule can contradict Γ's defining property ("Γ i_n directing away from
+//! the obstacle"); `avoidance_sign` has the rule that keeps it in every case (used by
+//! ch. 4), which ch. 5 does not use yet.
 
 use aviary_interfaces::math::Vec3;
 
@@ -46,6 +49,40 @@ pub fn sliding_variable(d: f64, d_dot: f64, d0: f64, gamma: f64, delta: f64) -> 
     d_dot + saturation(d - d0, gamma, delta)
 }
 
+/// The direction, ⟂ the unit `heading`, in which the plane of avoidance turns it at the
+/// switch (not normalised, non-zero): the part of the safe direction `i_T` (any non-zero
+/// length) perpendicular to the heading, `i_T − (i_T·s)s`, which is `i_n` at the switch
+/// for both chapters' planes (ch. 5 `i_Pav × s_r`, ch. 4 `a × n_Pav`).
+///
+/// When `i_T` is (anti-)parallel to the heading (relative perpendicular part ≤
+/// [`PLANE_TOLERANCE`], e.g. thesis ch. 5 case 3, `i_T = −x` while flying along `+x`), it
+/// is replaced by the projection ⟂ heading of the direction away from the obstacle,
+/// `position − nearest` (both [m], world); if that too is parallel (obstacle dead
+/// ahead), by the deterministic [`fallback_perpendicular`] (horizontal left of the
+/// heading).
+pub fn turn_in_plane(
+    heading: &Vec3,
+    safe_direction: &Vec3,
+    position: &Vec3,
+    nearest: &Vec3,
+) -> Vec3 {
+    let i_t = safe_direction
+        .try_normalize(0.0)
+        .unwrap_or_else(Vec3::zeros);
+    let turn = perpendicular_component(heading, &i_t);
+    if turn.norm().is_nan() || turn.norm() <= PLANE_TOLERANCE {
+        let away = position - nearest;
+        let away_perp = perpendicular_component(heading, &away);
+        if away_perp.norm() > PLANE_TOLERANCE * away.norm() {
+            away_perp
+        } else {
+            fallback_perpendicular(heading)
+        }
+    } else {
+        turn
+    }
+}
+
 /// The plane of avoidance `P_av` and the sign `Γ`, both fixed at the switch time `t_s1`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AvoidancePlane {
@@ -60,29 +97,14 @@ impl AvoidancePlane {
     /// `s_r(t_s1)` and the safe direction `i_T` (any non-zero length); `Γ` from the
     /// reference position `p_r` and the nearest obstacle point (both [m], world).
     ///
-    /// When `i_T` is (anti-)parallel to `s_r` (e.g. thesis case 3, `i_T = −x` while flying
-    /// along `+x`), `i_T` is replaced by its projection ⟂ `s_r` of the direction away from
-    /// the obstacle, `p_r − p_nearest`; if that too is parallel (obstacle dead ahead), by
-    /// the deterministic [`fallback_perpendicular`] (horizontal left of `s_r`).
+    /// When `i_T` is (anti-)parallel to `s_r`, see [`turn_in_plane`].
     pub fn at_switch(
         heading: &Vec3,
         safe_direction: &Vec3,
         position: &Vec3,
         nearest: &Vec3,
     ) -> Self {
-        let i_t = safe_direction
-            .try_normalize(0.0)
-            .unwrap_or_else(Vec3::zeros);
-        let mut turn = perpendicular_component(heading, &i_t);
-        if turn.norm().is_nan() || turn.norm() <= PLANE_TOLERANCE {
-            let away = position - nearest;
-            let away_perp = perpendicular_component(heading, &away);
-            turn = if away_perp.norm() > PLANE_TOLERANCE * away.norm() {
-                away_perp
-            } else {
-                fallback_perpendicular(heading)
-            };
-        }
+        let turn = turn_in_plane(heading, safe_direction, position, nearest);
         let normal = heading.cross(&turn).normalize();
         let direction_sign = if (nearest - position).dot(heading) > 0.0 {
             1.0

@@ -32,7 +32,7 @@ use crate::ch5_params::{finite, Ch5Params, Ch5ParamsError, DistanceSource, YawMo
 use crate::obstacle_avoidance::{sliding_variable, AvoidancePlane};
 use crate::pure_pursuit::{desired_speed, goal_error, pure_pursuit_rate};
 use crate::reference_model::{perpendicular_rate, ReferenceState};
-use crate::switching_rules::{guard_fires, heading_angle_to_goal, r1_fires, r2_fires};
+use crate::switching_rules::{heading_angle_to_goal, SwitchingRules};
 
 /// Latest obstacle observation (from sensing), world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,13 +60,14 @@ pub struct PlannerInput {
     pub obstacle: Option<ObstacleObservation>,
 }
 
-/// Navigation mode.
+/// Navigation mode (shared with `reactive_ch4`, which numbers the modes the other way
+/// round).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum Mode {
-    /// M1: pure pursuit, `Ω = Ω_PP`.
+    /// Pure pursuit: ch. 5 M1, `Ω = Ω_PP`; ch. 4 M2.
     PurePursuit,
-    /// M2: obstacle avoidance, `Ω = Ω_OA`.
+    /// Obstacle avoidance: ch. 5 M2, `Ω = Ω_OA`; ch. 4 M1, eq. `equ:ch4:navigationLaw3D`.
     ObstacleAvoidance,
 }
 
@@ -84,6 +85,9 @@ pub enum SwitchReason {
     ObstacleLost,
     /// `avoidance_enabled` turned off while in M2.
     AvoidanceDisabled,
+    /// The observation is of another obstacle than the one being avoided (ch. 4 only,
+    /// which identifies obstacles).
+    ObstacleChanged,
 }
 
 /// A mode change, for the process to publish as an event.
@@ -275,8 +279,9 @@ pub fn step(state: &mut Ch5State, params: &Ch5Params, input: &PlannerInput) -> P
                 state.r1_armed = true;
             }
             if let (true, Some(o)) = (params.avoidance_enabled, observation) {
-                let r1 = state.r1_armed && r1_fires(params, d, d_dot);
-                if r1 || guard_fires(params, d, d_dot) {
+                let rules = SwitchingRules::from(params);
+                let r1 = state.r1_armed && rules.r1_fires(d, d_dot);
+                if r1 || rules.guard_fires(d, d_dot) {
                     let safe_direction = o.safe_direction.normalize();
                     state.maneuver = Some(AvoidanceManeuver {
                         plane: AvoidancePlane::at_switch(
@@ -314,7 +319,7 @@ pub fn step(state: &mut Ch5State, params: &Ch5Params, input: &PlannerInput) -> P
             if angle >= params.epsilon_bar {
                 m.left_goal_cone = true;
             }
-            if m.left_goal_cone && r2_fires(params, d, angle) {
+            if m.left_goal_cone && SwitchingRules::from(params).r2_fires(d, angle) {
                 state.maneuver = None;
                 reason = Some(SwitchReason::R2HeadingToGoal);
             }

@@ -8,10 +8,13 @@
 //! ```
 
 pub mod attitude_controller;
+pub mod integrator;
 pub mod mixer;
+pub mod nonholonomic3d;
 pub mod rigid_body;
 pub mod rk4;
 pub mod state;
+pub mod unicycle;
 
 pub use attitude_controller::{AttitudeController, AttitudeGains, AttitudeSetpoint};
 /// The parameters live with the vehicle descriptions in `aviary_interfaces::vehicles`.
