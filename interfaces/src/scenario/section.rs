@@ -13,9 +13,17 @@
 //! kind = "reactive_ch5"
 //! V_bar = 0.5           → error "default.toml:47: field `strategy.V_bar`: must be > 0"
 //! ```
+//!
+//! The JSON Schema of a scenario file follows the same split: [`Scenario::file_schema`]
+//! leaves the `kind` tables open, each [`KindEntry`] gives the schema of its own table
+//! ([`Scenario::section_schema`]), and the supervisor, which knows every registry,
+//! composes the published schema from both.
 
 use std::sync::Arc;
 
+use schemars::generate::SchemaSettings;
+use schemars::transform::RecursiveTransform;
+use schemars::{JsonSchema, Schema};
 use serde::de::{DeserializeOwned, IntoDeserializer};
 use serde::{Deserialize, Serialize};
 
@@ -25,12 +33,16 @@ use super::validate::ScenarioError;
 
 /// A `kind`-tagged table: the kind names the registry entry (strategy, controller,
 /// perception pipeline, vehicle model) and the other keys are that entry's parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Its JSON Schema is open (any parameters); the published scenario schema replaces it
+/// by a `oneOf` over the registered kinds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct KindTable {
     /// Registry key, e.g. `reactive_ch5`.
     pub kind: String,
     /// The entry's parameters (validated by the crate that owns the kind).
     #[serde(flatten)]
+    #[schemars(with = "std::collections::BTreeMap<String, serde_json::Value>")]
     pub params: toml::Table,
 }
 
@@ -156,8 +168,65 @@ impl Scenario {
     }
 }
 
-/// What a registry offers for one kind of a section: its name, a one-line summary and
-/// the validation `aviary check` runs.
+/// Schema settings of scenario tables: JSON Schema draft 2020-12; an `Option` field is
+/// an optional key and never `null` (TOML has no null).
+fn schema_settings() -> SchemaSettings {
+    SchemaSettings::draft2020_12().with_transform(RecursiveTransform(no_null))
+}
+
+/// Removes what schemars adds for `Option`: `null` from `type`, the `{"type": "null"}`
+/// branch of `anyOf` (a single remaining branch is merged into the schema) and
+/// `"default": null`.
+fn no_null(schema: &mut Schema) {
+    let Some(obj) = schema.as_object_mut() else {
+        return;
+    };
+    if obj.get("default").is_some_and(serde_json::Value::is_null) {
+        obj.remove("default");
+    }
+    if let Some(serde_json::Value::Array(types)) = obj.get_mut("type") {
+        types.retain(|t| t != "null");
+        if let [only] = types.as_slice() {
+            let only = only.clone();
+            obj.insert("type".into(), only);
+        }
+    }
+    if let Some(serde_json::Value::Array(any)) = obj.get_mut("anyOf") {
+        any.retain(|s| *s != serde_json::json!({ "type": "null" }));
+        if any.len() == 1 {
+            if let Some(serde_json::Value::Object(only)) = any.pop() {
+                obj.remove("anyOf");
+                for (k, v) in only {
+                    obj.entry(k).or_insert(v);
+                }
+            }
+        }
+    }
+}
+
+impl Scenario {
+    /// The JSON Schema (draft 2020-12) of a scenario file as the scenario layer parses
+    /// it: field docs as descriptions, serde's names, defaults and
+    /// `deny_unknown_fields` (`additionalProperties: false`); the crate-owned `kind`
+    /// tables are left open (`KindTable`).
+    pub fn file_schema() -> Schema {
+        schema_settings()
+            .into_generator()
+            .into_root_schema_for::<Scenario>()
+    }
+
+    /// The JSON Schema of a crate-owned section of type `T` (what [`Scenario::section`]
+    /// deserialises), with the settings of [`Scenario::file_schema`]; a [`KindEntry`]'s
+    /// `schema`.
+    pub fn section_schema<T: JsonSchema>() -> Schema {
+        schema_settings()
+            .into_generator()
+            .into_root_schema_for::<T>()
+    }
+}
+
+/// What a registry offers for one kind of a section: its name, a one-line summary,
+/// the validation `aviary check` runs and the JSON Schema of its table.
 #[derive(Clone, Copy)]
 pub struct KindEntry {
     /// The `kind` value.
@@ -166,6 +235,9 @@ pub struct KindEntry {
     pub summary: &'static str,
     /// Parses and validates the section of `scenario` at `path`.
     pub check: fn(&Scenario, &[Key]) -> Result<(), ScenarioError>,
+    /// The JSON Schema of the kind's parameter table, without `kind` (normally
+    /// [`Scenario::section_schema`] of the config type `check` parses).
+    pub schema: fn() -> Schema,
 }
 
 impl std::fmt::Debug for KindEntry {

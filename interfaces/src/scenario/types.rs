@@ -1,11 +1,12 @@
 //! Scenario types. Units are SI unless the field name says otherwise (`_deg`, `_hz`).
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::section::{KindTable, Source};
 
 /// A whole scenario file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name (used in recording file names): `[a-z0-9_-]`.
@@ -16,13 +17,19 @@ pub struct Scenario {
     /// Seed of every random number generator of the run (sensor noise, …).
     #[serde(default)]
     pub seed: u64,
+    /// Simulator settings (`[sim]`).
     pub sim: SimConfig,
+    /// Lockstep settings (`[lockstep]`).
     #[serde(default)]
     pub lockstep: LockstepConfig,
+    /// Rates of the periodic roles (`[rates]`).
     #[serde(default)]
     pub rates: Rates,
+    /// The static world (`[world]`, `[[world.obstacles]]`).
     #[serde(default)]
     pub world: WorldConfig,
+    /// The vehicles (`[[vehicles]]`), at least one.
+    #[schemars(length(min = 1))]
     pub vehicles: Vec<VehicleConfig>,
     /// Navigation strategy: `kind` selects it in planning's registry, which owns and
     /// validates its parameters (`aviary check` runs that validation).
@@ -31,6 +38,7 @@ pub struct Scenario {
     /// vehicles, which planning commands directly.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub control: Option<KindTable>,
+    /// What must hold for the run to succeed (`[success]`).
     pub success: SuccessCriteria,
     /// Custom processes the supervisor launches, watches and stops with the group
     /// (`[[process]]` tables).
@@ -44,7 +52,7 @@ pub struct Scenario {
 /// A custom process attached to the run (`[[process]]`). It receives the run through
 /// its environment (`AVIARY_RUN`, `AVIARY_SCENARIO`, `AVIARY_PROCESS`,
 /// `AVIARY_PROCESS_ID`, `AVIARY_LOCKSTEP`); see `docs/attach.md`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProcessSpec {
     /// Unique name, `[a-z0-9_-]`, 1–32 characters (its node and ack topic are named
@@ -77,7 +85,7 @@ pub struct ProcessSpec {
 pub const PROCESS_ID_BASE: u64 = 16;
 
 /// Simulator settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimConfig {
     /// Physics rate = lockstep frame rate [Hz] (RK4 step dt = 1 / physics_hz).
@@ -99,7 +107,7 @@ fn default_settle() -> f64 {
 }
 
 /// Lockstep settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LockstepConfig {
     /// A process whose due output is later than this (wall clock) is a fault [s].
@@ -129,16 +137,16 @@ impl Default for LockstepConfig {
 
 /// Rates of the periodic roles [Hz]; each becomes a whole number of frames
 /// (period = round(physics_hz / rate)).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Rates {
-    /// Vehicle state publication.
+    /// Vehicle state publication [Hz]. Default 100.
     #[serde(default = "default_100")]
     pub state_hz: f64,
-    /// Planner (reference generation).
+    /// Planner (reference generation) [Hz]. Default 100.
     #[serde(default = "default_100")]
     pub planning_hz: f64,
-    /// Tracking controller (attitude-thrust commands).
+    /// Tracking controller (attitude-thrust commands) [Hz]. Default 100.
     #[serde(default = "default_100")]
     pub control_hz: f64,
 }
@@ -158,23 +166,26 @@ impl Default for Rates {
 }
 
 /// The static world.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldConfig {
+    /// Obstacles (`[[world.obstacles]]`, each selected by its `type`).
     #[serde(default)]
     pub obstacles: Vec<ObstacleConfig>,
 }
 
 /// One obstacle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ObstacleConfig {
+    /// Solid sphere.
     Sphere {
         /// Centre, world ENU [m].
         center: [f64; 3],
-        /// [m]
+        /// Radius [m].
         radius: f64,
     },
+    /// Solid box, rotated about world z.
     Box {
         /// Centre, world ENU [m].
         center: [f64; 3],
@@ -184,10 +195,11 @@ pub enum ObstacleConfig {
         #[serde(default)]
         yaw_deg: f64,
     },
+    /// Solid upright cylinder.
     Cylinder {
         /// Centre (mid-height), world ENU [m]; axis along world z.
         center: [f64; 3],
-        /// [m]
+        /// Radius [m].
         radius: f64,
         /// Half of the height [m].
         half_height: f64,
@@ -204,6 +216,7 @@ pub enum ObstacleConfig {
         #[serde(default)]
         rotation_deg: [f64; 3],
     },
+    /// Closed triangle mesh.
     Mesh {
         /// Vertices, world ENU [m].
         vertices: Vec<[f64; 3]>,
@@ -213,7 +226,7 @@ pub enum ObstacleConfig {
 }
 
 /// Vehicle model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum VehicleModel {
     /// Rigid-body quadrotor with rotors and an attitude flight controller (thesis ch5).
@@ -221,7 +234,7 @@ pub enum VehicleModel {
 }
 
 /// Quadrotor parameter preset.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
     /// ~1 kg research quadrotor.
@@ -232,13 +245,15 @@ pub enum Preset {
 }
 
 /// One vehicle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleConfig {
     /// Name (for messages and summaries).
     pub name: String,
+    /// Vehicle model. Default `quadrotor`.
     #[serde(default = "default_model")]
     pub model: VehicleModel,
+    /// Quadrotor parameter preset. Default `research_1kg`.
     #[serde(default = "default_preset")]
     pub preset: Preset,
     /// Start position (hovering), world ENU [m].
@@ -265,23 +280,28 @@ fn default_preset() -> Preset {
 }
 
 /// Depth camera, looking along the body x axis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
+    /// Image width [px]. Default 160.
     #[serde(default = "default_width")]
     pub width: u32,
+    /// Image height [px]. Default 120.
     #[serde(default = "default_height")]
     pub height: u32,
+    /// Frame rate [Hz]. Default 30.
     #[serde(default = "default_cam_rate")]
     pub rate_hz: f64,
+    /// Horizontal field of view [deg]. Default 87.
     #[serde(default = "default_hfov")]
     pub h_fov_deg: f64,
+    /// Vertical field of view [deg]. Default 58.
     #[serde(default = "default_vfov")]
     pub v_fov_deg: f64,
-    /// [m]
+    /// Largest measured range [m]. Default 10.
     #[serde(default = "default_range")]
     pub range_max: f64,
-    /// [m]
+    /// Smallest measured range [m]. Default 0.1.
     #[serde(default = "default_range_min")]
     pub range_min: f64,
     /// Standard deviation of Gaussian range noise [m].
@@ -331,7 +351,7 @@ fn default_true() -> bool {
 }
 
 /// What must hold for `aviary run` to exit 0.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SuccessCriteria {
     /// Every vehicle must reach its goal.

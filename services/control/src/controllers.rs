@@ -8,6 +8,7 @@ use aviary_interfaces::math::Vec3;
 use aviary_interfaces::scenario::{
     check_section, lookup, FieldError, Key, KindEntry, Scenario, ScenarioError,
 };
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::smc_params::{SmcParams, SmcParamsError};
@@ -20,7 +21,7 @@ pub const PATH: [Key; 1] = [Key::Name("control")];
 
 /// The `[control]` table of `kind = "smc_flatness"`: the thesis gains (ch5 names).
 /// Defaults: the thesis ch5 experiment values (see [`SmcParams::thesis`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct SmcGains {
     /// diag(C1) [1/s] (K₁ in ch7), per world axis x, y, z. Default (1.3, 1.3, 3.5).
@@ -86,6 +87,7 @@ pub const CONTROLLERS: &[KindEntry] = &[KindEntry {
     summary: "thesis ch5/ch7: sliding-mode + differential-flatness trajectory tracking \
               (attitude-thrust setpoints for the quadrotor's flight controller)",
     check: |s, path| check_section::<SmcGains>(s, path, SmcGains::check).map(|_| ()),
+    schema: Scenario::section_schema::<SmcGains>,
 }];
 
 /// Validates the scenario's `[control]` table, if any; errors name the field and its

@@ -12,13 +12,14 @@
 
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::scenario::FieldError;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::reference_model::ReferenceModel;
 
 /// How the planner obtains `d` and `ḋ` between (and at) obstacle observations
 /// (scenario key `distance_source`: `"reference_gradient"` or `"observed"`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum DistanceSource {
@@ -72,7 +73,7 @@ mod yaw_deg {
 }
 
 /// Planner parameters (thesis ch. 5 names). Validate with [`Ch5Params::validate`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Ch5Params {
     /// `V̄` [m/s] (`V_bar`): cruise speed of eq. `equ:ch5:V0`. Default 0.5 (ch. 5
@@ -125,6 +126,12 @@ pub struct Ch5Params {
     pub distance_source: DistanceSource,
     /// Reference yaw (`yaw_deg` [deg]). Default [`YawMode::AlignWithHeading`].
     #[serde(rename = "yaw_deg", with = "yaw_deg", skip_serializing_if = "is_align")]
+    #[schemars(
+        with = "Option<f64>",
+        description = "Reference yaw ψ_r [deg], held constant (the thesis experiments \
+                       used 0). Absent (the default): ψ_r = atan2(s_r,y, s_r,x), body x \
+                       (the depth camera) along the heading."
+    )]
     pub yaw: YawMode,
 }
 

@@ -22,6 +22,7 @@ pub const STRATEGIES: &[KindEntry] = &[KindEntry {
               obstacle avoidance in a plane of avoidance, rules R1/R2) for a tracking \
               controller",
     check: |s, path| check_section::<Ch5Params>(s, path, Ch5Params::check).map(|_| ()),
+    schema: Scenario::section_schema::<Ch5Params>,
 }];
 
 /// Validates the scenario's `[strategy]` (its kind and every parameter); errors name

@@ -9,5 +9,6 @@ pub mod replay;
 pub mod resim;
 pub mod run;
 pub mod scenario_check;
+pub mod scenario_schema;
 pub mod summary;
 pub mod topic;

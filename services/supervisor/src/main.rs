@@ -11,6 +11,7 @@ use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
 use aviary_supervisor::resim::{resim, ResimArgs};
 use aviary_supervisor::run::{run_scenario, RunRequest};
 use aviary_supervisor::scenario_check;
+use aviary_supervisor::scenario_schema::scenario_schema;
 use aviary_supervisor::topic::{topic, TopicCmd};
 use clap::{Parser, Subcommand};
 
@@ -53,6 +54,9 @@ enum Cmd {
     },
     /// Validate a scenario file without running it.
     Check { scenario: PathBuf },
+    /// Print the JSON Schema of scenario files (docs/scenario.schema.json), for editors
+    /// and validators.
+    Schema,
     /// Publish a recording back onto the typed topics of a run namespace.
     Replay(ReplayArgs),
     /// Re-run one service against a recording's inputs and diff its outputs with the
@@ -91,6 +95,10 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::Schema => {
+            out(format_args!("{:#}\n", scenario_schema()));
+            ExitCode::SUCCESS
+        }
         Cmd::Replay(args) => match replay(&args) {
             Ok(out) => {
                 println!(
