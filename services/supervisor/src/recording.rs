@@ -2,11 +2,17 @@
 //! channels checked against this build's message layouts, and its messages in the
 //! order they happened (sim time, then causal order within a frame).
 
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
+use aviary_interfaces::schema::Schema;
 use aviary_interfaces::topics::{parse_relative, RelativeTopic, TopicKind, TABLE};
+use aviary_interfaces::topics::{parse_spec, TopicSpec};
+use aviary_interfaces::zero_copy::PlainOldDataWithoutPadding;
+use aviary_recorder::decode_cdr;
 
 /// A recording could not be used.
 #[derive(Debug, thiserror::Error)]
@@ -194,5 +200,316 @@ impl Recording {
             }
         }
         Ok(())
+    }
+}
+
+/// Causal rank of `kind` among the messages of one frame (its row in the topic table):
+/// sort by `(log time, frame_order(kind), vehicle)` for the playing order of
+/// [`Recording::load`].
+pub fn frame_order(kind: TopicKind) -> usize {
+    rank(kind)
+}
+
+/// Channel metadata key of the message type the recorder wrote.
+pub const TYPE_NAME_KEY: &str = "aviary.type_name";
+/// Channel metadata key of the layout hash (16 hex digits) the recorder wrote.
+pub const LAYOUT_HASH_KEY: &str = "aviary.layout_hash";
+
+/// [`RecordingFile::open`] failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordingOpenError {
+    #[error("cannot read recording {path}: {source}")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("recording {path} is not a readable MCAP file: {source}")]
+    Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
+    #[error("recording {path} has no `{RUN_METADATA}` metadata (not an Aviary recording?)")]
+    NoMetadata { path: PathBuf },
+}
+
+/// A recording read into memory with its [`RUN_METADATA`], before any scenario is
+/// chosen: for tools that may run another scenario than the recorded one (`aviary
+/// resim --scenario`) and check each channel themselves. Its messages stream in file
+/// order from [`RecordingFile::messages`].
+#[derive(Debug)]
+pub struct RecordingFile {
+    pub path: PathBuf,
+    /// The [`RUN_METADATA`] record (run, seed, scenario_toml, …).
+    pub meta: BTreeMap<String, String>,
+    bytes: Vec<u8>,
+}
+
+impl RecordingFile {
+    /// Reads `path` and finds its [`RUN_METADATA`] record.
+    pub fn open(path: &Path) -> Result<RecordingFile, RecordingOpenError> {
+        let bytes = std::fs::read(path).map_err(|source| RecordingOpenError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let meta = run_metadata(&bytes)
+            .map_err(|source| RecordingOpenError::Mcap {
+                path: path.to_path_buf(),
+                source,
+            })?
+            .ok_or_else(|| RecordingOpenError::NoMetadata {
+                path: path.to_path_buf(),
+            })?;
+        Ok(RecordingFile {
+            path: path.to_path_buf(),
+            meta,
+            bytes,
+        })
+    }
+
+    /// Every message of the recording, in file order (the order the recorder wrote
+    /// them), each with its channel; stops at the first MCAP error.
+    pub fn messages(&self) -> Result<RecordingMessages<'_>, mcap::McapError> {
+        Ok(RecordingMessages {
+            stream: mcap::MessageStream::new(&self.bytes)?,
+            channels: BTreeMap::new(),
+        })
+    }
+}
+
+/// One channel of a recording, as [`RecordingFile::messages`] meets it.
+#[derive(Debug, Clone)]
+pub struct RecordedChannel {
+    /// MCAP channel id (unique within the file).
+    pub id: u16,
+    /// Recording channel (`/v0/state`).
+    pub name: String,
+    /// Its row of the topic table; `None`: not one of Aviary's topics.
+    pub spec: Option<&'static TopicSpec>,
+    /// The vehicle a per-vehicle channel is for.
+    pub vehicle: Option<u32>,
+    /// What the recorder wrote about it ([`TYPE_NAME_KEY`], [`LAYOUT_HASH_KEY`], …).
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// A channel does not carry what this build's topic table says its topic carries.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ChannelCheckError {
+    #[error("channel `{channel}` has no `{key}` metadata")]
+    NoMetadata { channel: String, key: &'static str },
+    #[error("channel `{channel}` carries `{recorded}`, expected `{expected}`")]
+    Type {
+        channel: String,
+        recorded: String,
+        expected: &'static str,
+    },
+    #[error(
+        "channel `{channel}`: `{type_name}` was recorded with layout hash {recorded}, this \
+         build's `{type_name}` has {current}"
+    )]
+    Layout {
+        channel: String,
+        type_name: &'static str,
+        recorded: String,
+        current: String,
+    },
+}
+
+impl RecordedChannel {
+    fn of(ch: &mcap::Channel<'_>) -> RecordedChannel {
+        let (spec, vehicle) = match parse_spec(&ch.topic) {
+            Some((spec, vehicle, _)) => (Some(spec), vehicle),
+            None => (None, None),
+        };
+        RecordedChannel {
+            id: ch.id,
+            name: ch.topic.clone(),
+            spec,
+            vehicle,
+            metadata: ch.metadata.clone(),
+        }
+    }
+
+    /// Checks the recorder's [`TYPE_NAME_KEY`] (then [`LAYOUT_HASH_KEY`]) against this
+    /// build's row of the channel's topic: the same type, with the same layout. A slice
+    /// topic (clouds) is checked by its layout hash alone, which covers its header and
+    /// element types; a channel that is not an Aviary topic has nothing to check.
+    pub fn check(&self) -> Result<(), ChannelCheckError> {
+        let Some(spec) = self.spec else {
+            return Ok(());
+        };
+        let meta = |key: &'static str| {
+            self.metadata
+                .get(key)
+                .ok_or_else(|| ChannelCheckError::NoMetadata {
+                    channel: self.name.clone(),
+                    key,
+                })
+        };
+        if spec.slice_header.is_none() {
+            let recorded = meta(TYPE_NAME_KEY)?;
+            if recorded != spec.type_name() {
+                return Err(ChannelCheckError::Type {
+                    channel: self.name.clone(),
+                    recorded: recorded.clone(),
+                    expected: spec.type_name(),
+                });
+            }
+        }
+        let recorded = meta(LAYOUT_HASH_KEY)?;
+        let current = format!("{:016x}", spec.layout_hash());
+        if *recorded != current {
+            return Err(ChannelCheckError::Layout {
+                channel: self.name.clone(),
+                type_name: spec.type_name(),
+                recorded: recorded.clone(),
+                current,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The messages of a [`RecordingFile`], in file order.
+pub struct RecordingMessages<'a> {
+    stream: mcap::MessageStream<'a>,
+    /// Channels met so far, by MCAP id.
+    channels: BTreeMap<u16, Arc<RecordedChannel>>,
+}
+
+impl<'a> Iterator for RecordingMessages<'a> {
+    type Item = Result<ChannelMessage<'a>, mcap::McapError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let m = match self.stream.next()? {
+            Ok(m) => m,
+            Err(e) => return Some(Err(e)),
+        };
+        let channel = self
+            .channels
+            .entry(m.channel.id)
+            .or_insert_with(|| Arc::new(RecordedChannel::of(&m.channel)))
+            .clone();
+        Some(Ok(ChannelMessage {
+            channel,
+            log_time: m.log_time,
+            data: m.data,
+        }))
+    }
+}
+
+/// One message of [`RecordingFile::messages`].
+#[derive(Debug, Clone)]
+pub struct ChannelMessage<'a> {
+    /// Its channel (shared by every message of the channel).
+    pub channel: Arc<RecordedChannel>,
+    /// Sim time [ns].
+    pub log_time: u64,
+    /// CDR bytes (4-byte encapsulation header + payload).
+    pub data: Cow<'a, [u8]>,
+}
+
+/// A recorded message does not decode as the type asked for.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("a message on `{channel}` does not decode as `{type_name}` ({len} bytes)")]
+pub struct MessageDecodeError {
+    pub channel: String,
+    pub type_name: &'static str,
+    /// Length of the CDR bytes [bytes].
+    pub len: usize,
+}
+
+impl ChannelMessage<'_> {
+    /// The message as a `T` (pick the type of a topic kind with
+    /// `aviary_interfaces::with_message_type!`): a CDR header and at least
+    /// `size_of::<T>()` bytes.
+    pub fn decode<T: PlainOldDataWithoutPadding + Schema>(&self) -> Result<T, MessageDecodeError> {
+        decode_cdr::<T>(&self.data).ok_or_else(|| MessageDecodeError {
+            channel: self.channel.name.clone(),
+            type_name: T::schema().type_name,
+            len: self.data.len(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A channel of table row `spec` with the metadata the recorder writes for it.
+    fn channel(spec: &'static TopicSpec, type_name: &str) -> RecordedChannel {
+        RecordedChannel {
+            id: 1,
+            name: "/v0/x".to_string(),
+            spec: Some(spec),
+            vehicle: Some(0),
+            metadata: BTreeMap::from([
+                (TYPE_NAME_KEY.to_string(), type_name.to_string()),
+                (
+                    LAYOUT_HASH_KEY.to_string(),
+                    format!("{:016x}", spec.layout_hash()),
+                ),
+            ]),
+        }
+    }
+
+    #[test]
+    fn a_channel_passes_with_its_rows_type_and_layout_only() {
+        for spec in TABLE {
+            if spec.slice_header.is_some() {
+                // The recorder names a slice topic's type after its element and header;
+                // its layout hash covers both.
+                assert_eq!(
+                    channel(spec, "[aviary::Point] + aviary::CloudHeader").check(),
+                    Ok(())
+                );
+                continue;
+            }
+            let ok = channel(spec, spec.type_name());
+            assert_eq!(ok.check(), Ok(()), "{}", spec.pattern);
+
+            let other = channel(spec, "aviary::Other").check();
+            assert!(
+                matches!(&other, Err(ChannelCheckError::Type { recorded, expected, .. })
+                    if recorded == "aviary::Other" && *expected == spec.type_name()),
+                "{other:?}"
+            );
+
+            let mut moved = ok.clone();
+            moved
+                .metadata
+                .insert(LAYOUT_HASH_KEY.to_string(), "0123456789abcdef".into());
+            assert!(
+                matches!(moved.check(), Err(ChannelCheckError::Layout { .. })),
+                "{}",
+                spec.pattern
+            );
+
+            for key in [TYPE_NAME_KEY, LAYOUT_HASH_KEY] {
+                let mut bare = ok.clone();
+                bare.metadata.remove(key);
+                assert_eq!(
+                    bare.check(),
+                    Err(ChannelCheckError::NoMetadata {
+                        channel: "/v0/x".to_string(),
+                        key
+                    })
+                );
+            }
+        }
+        let foreign = RecordedChannel {
+            spec: None,
+            vehicle: None,
+            metadata: BTreeMap::new(),
+            ..channel(&TABLE[0], "")
+        };
+        assert_eq!(
+            foreign.check(),
+            Ok(()),
+            "not an Aviary topic: nothing to check"
+        );
     }
 }
