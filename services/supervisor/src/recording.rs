@@ -116,10 +116,12 @@ impl Recording {
             path: p.clone(),
             message,
         };
-        let bytes = std::fs::read(path).map_err(|e| read_err(e.to_string()))?;
-        let meta = run_metadata(&bytes)
-            .map_err(|e| read_err(e.to_string()))?
-            .ok_or_else(|| RecordingError::NoMetadata { path: p.clone() })?;
+        let file = RecordingFile::open(path).map_err(|e| match e {
+            RecordingOpenError::Read { source, .. } => read_err(source.to_string()),
+            RecordingOpenError::Mcap { source, .. } => read_err(source.to_string()),
+            RecordingOpenError::NoMetadata { .. } => RecordingError::NoMetadata { path: p.clone() },
+        })?;
+        let meta = file.meta.clone();
         let scenario_text = meta.get("scenario_toml").cloned().unwrap_or_default();
         let scenario = Scenario::from_toml_str(&scenario_text, &format!("{p} (recorded scenario)"))
             .map_err(|source| RecordingError::Scenario {
@@ -130,21 +132,21 @@ impl Recording {
         let mut checked: BTreeMap<u16, Option<RelativeTopic>> = BTreeMap::new();
         let mut messages = Vec::new();
         let mut channels = BTreeMap::new();
-        let stream = mcap::MessageStream::new(&bytes).map_err(|e| read_err(e.to_string()))?;
-        for m in stream {
+        // The one message loop over a file: RecordingFile (resim reads it the same way).
+        for m in file.messages().map_err(|e| read_err(e.to_string()))? {
             let m = m.map_err(|e| read_err(e.to_string()))?;
             let ch = &m.channel;
             if let std::collections::btree_map::Entry::Vacant(slot) = checked.entry(ch.id) {
-                let topic = parse_relative(&ch.topic).filter(|_| keep(&ch.topic));
+                let topic = parse_relative(&ch.name).filter(|_| keep(&ch.name));
                 if let Some(t) = &topic {
                     Self::check_channel(&p, ch, t, &scenario)?;
                 }
                 slot.insert(topic);
             }
-            *channels.entry(ch.topic.clone()).or_insert(0u64) += 1;
+            *channels.entry(ch.name.clone()).or_insert(0u64) += 1;
             if let Some(Some(topic)) = checked.get(&ch.id) {
                 messages.push(RecordedMessage {
-                    channel: ch.topic.clone(),
+                    channel: ch.name.clone(),
                     topic: topic.clone(),
                     log_time: m.log_time,
                     data: m.data.into_owned(),
@@ -164,25 +166,25 @@ impl Recording {
 
     fn check_channel(
         p: &str,
-        ch: &mcap::Channel<'_>,
+        ch: &RecordedChannel,
         t: &RelativeTopic,
         scenario: &Scenario,
     ) -> Result<(), RecordingError> {
         let recorded =
             ch.metadata
-                .get("aviary.layout_hash")
+                .get(LAYOUT_HASH_KEY)
                 .ok_or_else(|| RecordingError::NoLayout {
                     path: p.to_string(),
-                    channel: ch.topic.clone(),
+                    channel: ch.name.clone(),
                 })?;
         let current = format!("{:016x}", expected_layout(t.kind));
         if *recorded != current {
             return Err(RecordingError::LayoutChanged {
                 path: p.to_string(),
-                channel: ch.topic.clone(),
+                channel: ch.name.clone(),
                 type_name: ch
                     .metadata
-                    .get("aviary.type_name")
+                    .get(TYPE_NAME_KEY)
                     .cloned()
                     .unwrap_or_else(|| t.kind.type_name().to_string()),
                 recorded: recorded.clone(),
@@ -193,7 +195,7 @@ impl Recording {
             if v as usize >= scenario.vehicles.len() {
                 return Err(RecordingError::NoSuchVehicle {
                     path: p.to_string(),
-                    channel: ch.topic.clone(),
+                    channel: ch.name.clone(),
                     vehicle: v,
                     vehicles: scenario.vehicles.len(),
                 });
