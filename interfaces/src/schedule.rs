@@ -30,10 +30,8 @@ impl Schedule {
             state_period: s.period_frames(s.rates.state_hz),
             planning_period: s.period_frames(s.rates.planning_hz),
             control_period: s.period_frames(s.rates.control_hz),
-            camera_periods: s
-                .vehicles
-                .iter()
-                .map(|v| s.period_frames(v.camera.rate_hz))
+            camera_periods: (0..s.vehicles.len())
+                .map(|v| s.period_frames(s.cloud_rate_hz(v)))
                 .collect(),
             max_lag: s.lockstep.max_lag_frames,
         }

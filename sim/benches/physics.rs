@@ -26,6 +26,7 @@ use std::time::Duration;
 use aviary_interfaces::math::{Quat, Vec3};
 use aviary_interfaces::scenario::Scenario;
 use aviary_sim::dynamics::{AttitudeSetpoint, QuadrotorState};
+use aviary_sim::models::QuadrotorModel;
 use aviary_sim::scene::world_from_config;
 use aviary_sim::vehicle::SimVehicle;
 use aviary_sim::world::World;
@@ -43,6 +44,14 @@ fn scenario() -> Scenario {
     Scenario::from_file(path).expect("the shipped default scenario is valid")
 }
 
+/// The quadrotor of a bench vehicle.
+fn quad(v: &mut SimVehicle) -> &mut QuadrotorModel {
+    v.model
+        .as_any_mut()
+        .downcast_mut::<QuadrotorModel>()
+        .expect("a quadrotor")
+}
+
 /// N vehicles and their start states.
 struct Fleet {
     vehicles: Vec<SimVehicle>,
@@ -53,22 +62,23 @@ struct Fleet {
 impl Fleet {
     fn new(sc: &Scenario, n: usize) -> Fleet {
         let mut cfg = sc.vehicles[0].clone();
-        let vehicles: Vec<SimVehicle> = (0..n)
+        let mut vehicles: Vec<SimVehicle> = (0..n)
             .map(|i| {
                 let k = i as f64;
                 cfg.start = [2.0 * (i % 10) as f64, 2.0 * (i / 10) as f64, 2.0];
-                let mut v = SimVehicle::new(i as u32, &cfg, sc.seed).expect("valid vehicle");
-                v.state.angular_velocity = Vec3::new(0.3, -0.2, 0.1) * (1.0 + 0.1 * k);
+                let mut q = QuadrotorModel::new(&cfg);
+                q.state.angular_velocity = Vec3::new(0.3, -0.2, 0.1) * (1.0 + 0.1 * k);
                 let roll = 8f64.to_radians() * (0.7 * k).sin();
                 let pitch = 8f64.to_radians() * (1.3 * k).cos();
                 let yaw = 0.5 * k;
-                let thrust = v.params.mass * v.params.gravity / (roll.cos() * pitch.cos());
-                v.setpoint =
+                let thrust = q.params.mass * q.params.gravity / (roll.cos() * pitch.cos());
+                q.setpoint =
                     AttitudeSetpoint::new(thrust, Quat::from_euler_angles(roll, pitch, yaw));
-                v
+                let goal = Vec3::from(cfg.goal);
+                SimVehicle::from_parts(i as u32, &cfg.name, Box::new(q), vec![], goal, sc.seed)
             })
             .collect();
-        let starts = vehicles.iter().map(|v| v.state).collect();
+        let starts = vehicles.iter_mut().map(|v| quad(v).state).collect();
         Fleet {
             vehicles,
             starts,
@@ -81,7 +91,7 @@ impl Fleet {
         if self.frames == RESET_FRAMES {
             self.frames = 0;
             for (v, s) in self.vehicles.iter_mut().zip(&self.starts) {
-                v.state = *s;
+                quad(v).state = *s;
             }
         }
     }

@@ -109,7 +109,9 @@ pub fn after_step(
             let v = &vehicles[i];
             let text = format!(
                 "{} collided (clearance {:.3} m ≤ radius {:.3} m)",
-                v.name, v.clearance, v.params.radius
+                v.name,
+                v.clearance,
+                v.model.radius()
             );
             let e = sim_event(
                 v.index,
@@ -124,8 +126,8 @@ pub fn after_step(
         }
         for j in (i + 1)..vehicles.len() {
             let (a, b) = (&vehicles[i], &vehicles[j]);
-            let d = (a.state.position - b.state.position).norm();
-            if d <= a.params.radius + b.params.radius {
+            let d = (a.position() - b.position()).norm();
+            if d <= a.model.radius() + b.model.radius() {
                 let text = format!("{} and {} collided (distance {d:.3} m)", a.name, b.name);
                 let e = sim_event(
                     i as u32,
@@ -140,7 +142,7 @@ pub fn after_step(
             }
         }
         let v = &mut vehicles[i];
-        if v.goal_reached_at.is_none() && (v.state.position - v.goal).norm() <= goal_tolerance {
+        if v.goal_reached_at.is_none() && (v.position() - v.goal).norm() <= goal_tolerance {
             v.goal_reached_at = Some(frame);
             out.goal_reached = true;
             let secs = stamp_ns as f64 * 1e-9;
@@ -157,7 +159,7 @@ pub fn after_step(
             out.push(i, e);
         }
         let v = &vehicles[i];
-        if !v.state.is_finite() {
+        if !v.is_finite() {
             out.non_finite = Some(NonFiniteState {
                 vehicle: v.index,
                 frame,
@@ -179,14 +181,16 @@ impl FrameEvents {
 mod tests {
     use super::*;
     use aviary_interfaces::math::Vec3;
-    use aviary_interfaces::scenario::{CameraConfig, Preset, VehicleConfig, VehicleModel};
+    use aviary_interfaces::scenario::{CameraConfig, KindTable, Preset, VehicleConfig};
 
+    use crate::models::QuadrotorModel;
     use crate::world::ObstacleShape;
 
     fn vehicle(index: u32, start: [f64; 3], goal: [f64; 3]) -> SimVehicle {
         let cfg = VehicleConfig {
             name: format!("uav{index}"),
-            model: VehicleModel::Quadrotor,
+            model: KindTable::of("quadrotor"),
+            sensors: vec![],
             preset: Preset::Research1kg,
             start,
             start_yaw_deg: 0.0,
@@ -194,7 +198,15 @@ mod tests {
             i_t: None,
             camera: CameraConfig::default(),
         };
-        SimVehicle::new(index, &cfg, 7).expect("vehicle")
+        let model = Box::new(QuadrotorModel::new(&cfg));
+        SimVehicle::from_parts(index, &cfg.name, model, vec![], Vec3::from(goal), 7)
+    }
+
+    fn quad(v: &mut SimVehicle) -> &mut QuadrotorModel {
+        v.model
+            .as_any_mut()
+            .downcast_mut::<QuadrotorModel>()
+            .expect("a quadrotor")
     }
 
     /// A ball of radius 1 m at (5, 0, 2).
@@ -230,7 +242,7 @@ mod tests {
         let w = world();
         let mut vs = vec![vehicle(0, [0.0, 0.0, 2.0], [0.0, 9.0, 2.0])];
         assert!(after_step(&mut vs, &w, 1, 1_000_000, 0.2).events.is_empty());
-        vs[0].state.position = Vec3::new(3.9, 0.0, 2.0);
+        quad(&mut vs[0]).state.position = Vec3::new(3.9, 0.0, 2.0);
         let e = after_step(&mut vs, &w, 2, 2_000_000, 0.2);
         assert_eq!(kinds(&e), vec![(0, event_kind::COLLISION)]);
         assert_eq!(e.events[0].event.value, vs[0].clearance);
@@ -273,7 +285,7 @@ mod tests {
             vehicle(1, [0.0, 5.0, 2.0], [0.0, 9.0, 2.0]),
             vehicle(2, [0.0, -5.0, 2.0], [0.0, -5.1, 2.0]),
         ];
-        vs[1].state.velocity.x = f64::NAN;
+        quad(&mut vs[1]).state.velocity.x = f64::NAN;
         let e = after_step(&mut vs, &w, 9, 9_000_000, 0.2);
         assert_eq!(
             e.non_finite,

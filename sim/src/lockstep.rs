@@ -4,7 +4,7 @@
 
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schedule::Schedule;
-use aviary_interfaces::topics::{TopicKind, TopicSpec, TABLE};
+use aviary_interfaces::topics::{TopicKind, TopicSpec, VehicleSetup, TABLE};
 
 /// A lockstep participant: a built-in role or a custom `[[process]]`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -32,11 +32,15 @@ impl std::fmt::Display for Who {
     }
 }
 
-/// One lockstep output of the topic table (`lockstep_output` rows: perception,
-/// reference, command): the latest frame seen per vehicle and who publishes it.
+/// One lockstep output of the topic table (`lockstep_output` rows: perception, then
+/// what each vehicle model is commanded through: reference and command of a
+/// quadrotor, steering of a `nonholonomic3d`, …): the latest frame seen per vehicle,
+/// who publishes it, and for which vehicles the row exists.
 #[derive(Debug, Clone)]
 pub struct Output {
     pub spec: &'static TopicSpec,
+    /// Whether the row exists for each vehicle (`TopicSpec::applies`).
+    pub applies: Vec<bool>,
     /// Latest frame received per vehicle.
     pub latest: Vec<Option<u64>>,
     /// Who publishes it per vehicle (a custom process granted the topic, or the
@@ -76,17 +80,32 @@ impl std::fmt::Display for Missing {
 }
 
 impl Progress {
-    /// Bookkeeping for `vehicles` vehicles served by the built-in roles only: one
-    /// [`Output`] per `lockstep_output` row of the topic table.
+    /// Bookkeeping for `vehicles` chapter-5 quadrotors served by the built-in roles
+    /// (what the tests use); [`Progress::for_setups`] in general.
     pub fn new(vehicles: usize) -> Self {
+        let quadrotor = VehicleSetup {
+            model: aviary_interfaces::vehicles::QUADROTOR.into(),
+            sensing: aviary_interfaces::scenario::DEFAULT_SENSING.into(),
+            strategy: "reactive_ch5".into(),
+        };
+        Self::for_setups(&vec![quadrotor; vehicles])
+    }
+
+    /// Bookkeeping for vehicles of these setups served by the built-in roles only:
+    /// one [`Output`] per `lockstep_output` row of the topic table that exists for
+    /// at least one of them.
+    pub fn for_setups(setups: &[VehicleSetup]) -> Self {
+        let vehicles = setups.len();
         let outputs = TABLE
             .iter()
             .filter(|s| s.lockstep_output)
             .map(|spec| Output {
                 spec,
+                applies: setups.iter().map(|v| spec.applies.holds(v)).collect(),
                 latest: vec![None; vehicles],
                 owners: vec![spec.role().map_or(Who::Process(String::new()), Who::Role); vehicles],
             })
+            .filter(|o| o.applies.iter().any(|a| *a))
             .collect();
         Progress {
             outputs,
@@ -94,6 +113,23 @@ impl Progress {
             participants: Vec::new(),
             participant_names: Vec::new(),
         }
+    }
+
+    /// Whether the last link of vehicle `v`'s chain (the command its model consumes)
+    /// is due at frame `k`: then the sim waits for the whole chain of `v`.
+    fn chain_due(&self, s: &Schedule, v: usize, k: u64) -> bool {
+        self.outputs
+            .iter()
+            .rev()
+            .find(|o| o.applies.get(v).copied().unwrap_or(false))
+            .and_then(|o| s.period_of(o.spec.cadence, v))
+            .is_some_and(|p| Schedule::due(p, k))
+    }
+
+    /// Whether frame `k` is a lockstep frame: some vehicle's command is due.
+    pub fn lockstep_frame(&self, s: &Schedule, k: u64) -> bool {
+        let n = self.outputs.first().map_or(0, |o| o.applies.len());
+        (0..n).any(|v| self.chain_due(s, v, k))
     }
 
     /// The output of topic `kind`, if it is a lockstep output.
@@ -163,10 +199,10 @@ impl Progress {
     /// What must have arrived before the sim integrates frame `k` → `k + 1`, in chain
     /// order; `None` when everything due is there.
     ///
-    /// - control: on a control frame, the command of frame k (lag 0);
-    /// - planning / sensing: on a control frame, the outputs the command of k depends
-    ///   on (reference of the last planning frame ≤ k, perception of the last camera
-    ///   frame ≤ k) — checked to blame the right process;
+    /// - per vehicle whose command (the last output of its chain) is due at k: that
+    ///   command of frame k (lag 0), and the outputs it depends on (for a quadrotor the
+    ///   reference of the last planning frame ≤ k, for all the perception of the last
+    ///   camera frame ≤ k) — checked in chain order to blame the right process;
     /// - recorder, then custom participants: the last clock published at or before
     ///   `k − max_lag` (bounded lag); `recorder_need` is that frame, computed by the
     ///   caller from what it published.
@@ -180,14 +216,13 @@ impl Progress {
         recorder_need: Option<u64>,
         final_catch_up: bool,
     ) -> Option<Missing> {
-        // A frame where the last link of the chain (the command the sim consumes) is
-        // due: everything it depends on must be there.
-        let trigger = self
-            .outputs
-            .last()
-            .and_then(|o| s.period_of(o.spec.cadence, 0))
-            .is_some_and(|p| Schedule::due(p, k));
-        if trigger || final_catch_up {
+        // Per vehicle, a frame where the last link of its chain (the command the sim
+        // consumes) is due: everything it depends on must be there.
+        let n = self.outputs.first().map_or(0, |o| o.applies.len());
+        let due: Vec<bool> = (0..n)
+            .map(|v| final_catch_up || self.chain_due(s, v, k))
+            .collect();
+        if due.iter().any(|d| *d) {
             // At the final frame nothing is published, so the last due frames are < k.
             let at = if final_catch_up {
                 k.saturating_sub(1)
@@ -196,6 +231,9 @@ impl Progress {
             };
             for out in &self.outputs {
                 for (v, latest) in out.latest.iter().enumerate() {
+                    if !(due[v] && out.applies[v]) {
+                        continue;
+                    }
                     let Some(period) = s.period_of(out.spec.cadence, v) else {
                         continue;
                     };
@@ -341,5 +379,49 @@ mod tests {
             p.missing(&s, 70, None, false).map(|m| m.role),
             Some(Who::Process("my-controller".into()))
         );
+    }
+
+    #[test]
+    fn a_kinematic_vehicle_waits_for_its_perception_and_steering_only() {
+        let s = Schedule {
+            camera_periods: vec![33, 33],
+            ..schedule()
+        };
+        let setups = [
+            VehicleSetup {
+                model: "quadrotor".into(),
+                sensing: "nearest_obstacle".into(),
+                strategy: "reactive_ch5".into(),
+            },
+            VehicleSetup {
+                model: "nonholonomic3d".into(),
+                sensing: "ellipsoids".into(),
+                strategy: "reactive_ch4".into(),
+            },
+        ];
+        let mut p = Progress::for_setups(&setups);
+        let kinds: Vec<_> = p.outputs.iter().map(|o| o.spec.kind).collect();
+        assert_eq!(
+            kinds,
+            [
+                TopicKind::Perception,
+                TopicKind::Reference,
+                TopicKind::Command,
+                TopicKind::Steering
+            ]
+        );
+        assert!(p.lockstep_frame(&s, 70) && !p.lockstep_frame(&s, 71));
+        for k in [TopicKind::Reference, TopicKind::Command] {
+            p.observe(k, 0, 70);
+        }
+        p.observe(TopicKind::Perception, 0, 66);
+        // Vehicle 1: perception, then steering (no reference, no command).
+        let m = p.missing(&s, 70, None, false).expect("vehicle 1 due");
+        assert_eq!((m.vehicle, m.what), (Some(1), "perception"));
+        p.observe(TopicKind::Perception, 1, 66);
+        let m = p.missing(&s, 70, None, false).expect("steering due");
+        assert_eq!((m.role, m.what), (Who::Role(Role::Planning), "steering"));
+        p.observe(TopicKind::Steering, 1, 70);
+        assert_eq!(p.missing(&s, 70, None, false), None);
     }
 }

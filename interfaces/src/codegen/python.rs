@@ -11,8 +11,9 @@ use std::fmt::Write as _;
 
 use super::{one_paragraph, ordered_schemas, slice_topics};
 use crate::msgs::{
-    event_kind, frame_id, CLOCK_FINAL, EVENT_SOURCE_LEN, EVENT_TEXT_LEN, MODE_OBSTACLE_AVOIDANCE,
-    MODE_PURE_PURSUIT, RUN_LEVEL, STATUS_COLLIDING, STATUS_GOAL_REACHED,
+    event_kind, frame_id, CLOCK_FINAL, EVENT_SOURCE_LEN, EVENT_TEXT_LEN, MAX_OBSTACLES,
+    MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT, OBSTACLES_HEADING_INTERSECTS, RUN_LEVEL,
+    STATUS_COLLIDING, STATUS_GOAL_REACHED,
 };
 use crate::schema::{FieldType, MessageSchema, Primitive};
 
@@ -74,6 +75,14 @@ fn constants() -> Vec<Constant> {
         constant!(
             STATUS_GOAL_REACHED,
             "`State.status` bit: the vehicle has reached its goal."
+        ),
+        constant!(
+            MAX_OBSTACLES,
+            "Capacity of `Obstacles.ellipsoids` (the first `Obstacles.count` are valid)."
+        ),
+        constant!(
+            OBSTACLES_HEADING_INTERSECTS,
+            "`Obstacles.flags` bit: the heading ray meets the nearest fitted ellipsoid (Γ = 1)."
         ),
         constant!(EVENT_SOURCE_LEN, "Capacity of `Event.source` [bytes]."),
         constant!(EVENT_TEXT_LEN, "Capacity of `Event.text` [bytes]."),

@@ -2,24 +2,34 @@
 //! `frame`, `stamp_ns`, `seq`) and is `#[repr(C)]`, padding-free and `ZeroCopySend`.
 
 mod ack;
+mod avoidance;
 mod clock;
 mod cloud;
 mod command;
 mod event;
 mod header;
+mod obstacles;
 mod perception;
+mod planar_steering;
 mod reference;
 mod state;
+mod steering;
+mod velocity_command;
 
 pub use ack::{Ack, RunStats};
+pub use avoidance::AvoidanceState;
 pub use clock::{Clock, CLOCK_FINAL};
 pub use cloud::{CloudHeader, Point};
 pub use command::AttitudeThrust;
 pub use event::{event_kind, Event, EVENT_SOURCE_LEN, EVENT_TEXT_LEN};
 pub use header::{frame_id, Header, Stamped, RUN_LEVEL};
+pub use obstacles::{FittedEllipsoid, Obstacles, MAX_OBSTACLES, OBSTACLES_HEADING_INTERSECTS};
 pub use perception::Perception;
+pub use planar_steering::PlanarSteering;
 pub use reference::{TrajectoryReference, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT};
 pub use state::{quat_to_array, State, STATUS_COLLIDING, STATUS_GOAL_REACHED};
+pub use steering::SteeringCommand;
+pub use velocity_command::VelocityCommand;
 
 use crate::schema::{MessageSchema, Schema};
 
@@ -34,6 +44,12 @@ pub fn all_schemas() -> Vec<&'static MessageSchema> {
         Perception::schema(),
         TrajectoryReference::schema(),
         AttitudeThrust::schema(),
+        SteeringCommand::schema(),
+        PlanarSteering::schema(),
+        VelocityCommand::schema(),
+        FittedEllipsoid::schema(),
+        Obstacles::schema(),
+        AvoidanceState::schema(),
         Event::schema(),
         Ack::schema(),
         RunStats::schema(),

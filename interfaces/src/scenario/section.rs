@@ -145,6 +145,11 @@ impl Scenario {
             return T::deserialize(toml::Value::Table(toml::Table::new()))
                 .map_err(|e| parse_error(e.message().to_string(), None));
         };
+        if let toml::de::DeValue::String(_) = value.get_ref() {
+            // A bare kind (`model = "quadrotor"`): every parameter at its default.
+            return T::deserialize(toml::Value::Table(toml::Table::new()))
+                .map_err(|e| parse_error(e.message().to_string(), None));
+        }
         let mut value = value.clone();
         if let toml::de::DeValue::Table(t) = value.get_mut() {
             t.remove("kind");

@@ -34,6 +34,10 @@ pub struct Scenario {
     /// Navigation strategy: `kind` selects it in planning's registry, which owns and
     /// validates its parameters (`aviary check` runs that validation).
     pub strategy: KindTable,
+    /// Perception pipeline (`kind` in sensing's registry: `nearest_obstacle`, the
+    /// default, or `ellipsoids`), which owns and validates its parameters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<KindTable>,
     /// Tracking controller (`kind` in control's registry); absent for kinematic
     /// vehicles, which planning commands directly.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -225,14 +229,6 @@ pub enum ObstacleConfig {
     },
 }
 
-/// Vehicle model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum VehicleModel {
-    /// Rigid-body quadrotor with rotors and an attitude flight controller (thesis ch5).
-    Quadrotor,
-}
-
 /// Quadrotor parameter preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -250,10 +246,12 @@ pub enum Preset {
 pub struct VehicleConfig {
     /// Name (for messages and summaries).
     pub name: String,
-    /// Vehicle model. Default `quadrotor`.
-    #[serde(default = "default_model")]
-    pub model: VehicleModel,
-    /// Quadrotor parameter preset. Default `research_1kg`.
+    /// Vehicle model: `kind` in the sim's registry (`quadrotor`, `nonholonomic3d`,
+    /// `unicycle`, `integrator`) with the model's parameters; a bare string names the
+    /// kind with default parameters. Default `quadrotor`.
+    #[serde(default = "default_model", deserialize_with = "kind_or_table")]
+    pub model: KindTable,
+    /// Quadrotor parameter preset (quadrotor only). Default `research_1kg`.
     #[serde(default = "default_preset")]
     pub preset: Preset,
     /// Start position (hovering), world ENU [m].
@@ -267,13 +265,37 @@ pub struct VehicleConfig {
     /// experiments fixed it; absent: computed from the cloud's geometry.
     #[serde(default, rename = "i_T")]
     pub i_t: Option<[f64; 3]>,
-    /// Depth camera; absent: defaults (87°×58°, 10 m, 160×120, 30 Hz).
+    /// Depth camera; absent: defaults (87°×58°, 10 m, 160×120, 30 Hz). The vehicle's
+    /// only sensor unless `sensors` is given.
     #[serde(default)]
     pub camera: CameraConfig,
+    /// Range sensors (`[[vehicles.sensors]]`, each `kind` in the sim's sensor registry:
+    /// `depth_camera`, `lidar`, `planar_scanner`, `abstract`), mounted at the body
+    /// origin and sampled at one rate; their points form the vehicle's one cloud.
+    /// Absent: the depth camera `camera`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sensors: Vec<KindTable>,
 }
 
-fn default_model() -> VehicleModel {
-    VehicleModel::Quadrotor
+fn default_model() -> KindTable {
+    KindTable::of("quadrotor")
+}
+
+/// A `kind` table, or a bare string naming the kind (all parameters at their defaults).
+fn kind_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<KindTable, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Form {
+        Kind(String),
+        Table(KindTable),
+    }
+    match Form::deserialize(d) {
+        Ok(Form::Kind(kind)) => Ok(KindTable::of(&kind)),
+        Ok(Form::Table(t)) => Ok(t),
+        Err(_) => Err(serde::de::Error::custom(
+            "expected a model kind (\"quadrotor\") or a table with `kind`",
+        )),
+    }
 }
 fn default_preset() -> Preset {
     Preset::Research1kg
@@ -350,6 +372,9 @@ fn default_true() -> bool {
     true
 }
 
+/// `[sensing] kind` when the section is absent.
+pub const DEFAULT_SENSING: &str = "nearest_obstacle";
+
 /// What must hold for `aviary run` to exit 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -369,6 +394,25 @@ pub struct SuccessCriteria {
 }
 
 impl Scenario {
+    /// The perception pipeline's kind (`nearest_obstacle` when `[sensing]` is absent).
+    pub fn sensing_kind(&self) -> &str {
+        self.sensing
+            .as_ref()
+            .map_or(DEFAULT_SENSING, |t| t.kind.as_str())
+    }
+
+    /// What decides vehicle `v`'s topics (its model, the pipeline, the strategy).
+    pub fn vehicle_setup(&self, v: usize) -> crate::topics::VehicleSetup {
+        crate::topics::VehicleSetup {
+            model: self
+                .vehicles
+                .get(v)
+                .map_or_else(|| "quadrotor".to_string(), |c| c.model.kind.clone()),
+            sensing: self.sensing_kind().to_string(),
+            strategy: self.strategy.kind.clone(),
+        }
+    }
+
     /// Frame length [s].
     pub fn dt(&self) -> f64 {
         1.0 / self.sim.physics_hz
@@ -404,11 +448,10 @@ impl Scenario {
             .count()
     }
 
-    /// Largest number of points any vehicle's camera can produce per cloud.
+    /// Largest number of points any vehicle's sensors can produce per cloud.
     pub fn max_cloud_points(&self) -> usize {
-        self.vehicles
-            .iter()
-            .map(|v| v.camera.width as usize * v.camera.height as usize)
+        (0..self.vehicles.len())
+            .map(|v| self.cloud_points(v))
             .max()
             .unwrap_or(1)
             .max(1)

@@ -11,10 +11,13 @@ use std::marker::PhantomData;
 
 mod table;
 
-pub use table::{Cadence, Grant, Publisher, Scope, TopicKind, TopicSpec, TABLE};
+pub use table::{
+    Applies, Cadence, Grant, Publisher, Scope, TopicKind, TopicSpec, VehicleSetup, TABLE,
+};
 
 use crate::msgs::{
-    Ack, AttitudeThrust, Clock, Event, Perception, RunStats, State, TrajectoryReference,
+    Ack, AttitudeThrust, AvoidanceState, Clock, Event, Obstacles, Perception, PlanarSteering,
+    RunStats, State, SteeringCommand, TrajectoryReference, VelocityCommand,
 };
 use crate::scenario::Scenario;
 
@@ -198,6 +201,8 @@ impl<T> Topic<T> {
 pub struct Topics {
     pub run: RunName,
     vehicles: u32,
+    /// What decides each vehicle's topics ([`Applies`]).
+    setups: Vec<VehicleSetup>,
     max_lag: u64,
     state_period: u64,
     camera_periods: Vec<u64>,
@@ -218,12 +223,13 @@ impl Topics {
         Topics {
             run: run.clone(),
             vehicles: scenario.vehicles.len() as u32,
+            setups: (0..scenario.vehicles.len())
+                .map(|v| scenario.vehicle_setup(v))
+                .collect(),
             max_lag: scenario.lockstep.max_lag_frames,
             state_period: scenario.period_frames(scenario.rates.state_hz),
-            camera_periods: scenario
-                .vehicles
-                .iter()
-                .map(|v| scenario.period_frames(v.camera.rate_hz))
+            camera_periods: (0..scenario.vehicles.len())
+                .map(|v| scenario.period_frames(scenario.cloud_rate_hz(v)))
                 .collect(),
             control_period: scenario.period_frames(scenario.rates.control_hz),
             planning_period: scenario.period_frames(scenario.rates.planning_hz),
@@ -266,6 +272,44 @@ impl Topics {
     /// Number of vehicles.
     pub fn vehicles(&self) -> u32 {
         self.vehicles
+    }
+
+    /// Whether row `spec` exists for vehicle `v` (run-level rows: always).
+    pub fn applies(&self, spec: &TopicSpec, v: u32) -> bool {
+        spec.scope != Scope::Vehicle
+            || self
+                .setups
+                .get(v as usize)
+                .is_some_and(|s| spec.applies.holds(s))
+    }
+
+    /// Whether built-in `role` publishes some topic of this run (a run-level row, or a
+    /// vehicle row that exists for some vehicle).
+    pub fn publishes(&self, role: crate::roles::Role) -> bool {
+        TABLE.iter().any(|s| {
+            s.role() == Some(role)
+                && (s.scope != Scope::Vehicle || (0..self.vehicles).any(|v| self.applies(s, v)))
+        })
+    }
+
+    /// The row of `kind` that exists for vehicle `v`, if any.
+    pub fn vehicle_spec(&self, kind: TopicKind, v: u32) -> Option<&'static TopicSpec> {
+        TABLE
+            .iter()
+            .find(|s| s.kind == kind && s.scope == Scope::Vehicle && self.applies(s, v))
+    }
+
+    /// The lockstep output rows of vehicle `v` in chain order (its perception, then
+    /// what its model is commanded through).
+    pub fn lockstep_outputs(&self, v: u32) -> impl Iterator<Item = &'static TopicSpec> + '_ {
+        TABLE
+            .iter()
+            .filter(move |s| s.lockstep_output && self.applies(s, v))
+    }
+
+    /// The command row of vehicle `v`: its last lockstep output (what the sim applies).
+    pub fn command_spec(&self, v: u32) -> Option<&'static TopicSpec> {
+        self.lockstep_outputs(v).last()
     }
 
     /// Subscriber buffer that holds everything a topic of this period can publish
@@ -412,6 +456,31 @@ impl Topics {
         self.of_kind(TopicKind::Command, Some(v))
     }
 
+    /// `(V, u)` of a `nonholonomic3d` vehicle.
+    pub fn steering(&self, v: u32) -> Topic<SteeringCommand> {
+        self.of_kind(TopicKind::Steering, Some(v))
+    }
+
+    /// `(V, u)` of a `unicycle` vehicle.
+    pub fn planar_steering(&self, v: u32) -> Topic<PlanarSteering> {
+        self.of_kind(TopicKind::PlanarSteering, Some(v))
+    }
+
+    /// `u` of an `integrator` vehicle.
+    pub fn velocity(&self, v: u32) -> Topic<VelocityCommand> {
+        self.of_kind(TopicKind::Velocity, Some(v))
+    }
+
+    /// Fitted ellipsoids (`ellipsoids` perception pipeline).
+    pub fn obstacles(&self, v: u32) -> Topic<Obstacles> {
+        self.of_kind(TopicKind::Obstacles, Some(v))
+    }
+
+    /// The ch4 law's state per planning step.
+    pub fn avoidance(&self, v: u32) -> Topic<AvoidanceState> {
+        self.of_kind(TopicKind::Avoidance, Some(v))
+    }
+
     /// Per-vehicle events (mode switches, goal reached, collisions).
     pub fn vehicle_events(&self, v: u32) -> Topic<Event> {
         self.of_kind(TopicKind::Events, Some(v))
@@ -428,14 +497,14 @@ impl Topics {
     }
 
     /// Every data topic of the run (what the recorder records), row by row of the
-    /// [`TABLE`].
+    /// [`TABLE`], per vehicle only the rows that exist for it ([`Topics::applies`]).
     pub fn all(&self) -> Vec<AnyTopic> {
         let mut out = Vec::new();
         for spec in TABLE {
             match spec.scope {
                 Scope::Run => out.push(self.of_spec::<()>(spec, None, None).erased()),
                 Scope::Vehicle => {
-                    for v in 0..self.vehicles {
+                    for v in (0..self.vehicles).filter(|v| self.applies(spec, *v)) {
                         out.push(self.of_spec::<()>(spec, Some(v), None).erased());
                     }
                 }

@@ -9,8 +9,8 @@
 //! the chain order in which late outputs are blamed.
 
 use crate::msgs::{
-    Ack, AttitudeThrust, Clock, CloudHeader, Event, Perception, Point, RunStats, State,
-    TrajectoryReference,
+    Ack, AttitudeThrust, AvoidanceState, Clock, CloudHeader, Event, Obstacles, Perception,
+    PlanarSteering, Point, RunStats, State, SteeringCommand, TrajectoryReference, VelocityCommand,
 };
 use crate::roles::Role;
 use crate::schema::{fnv1a64, MessageSchema, Schema};
@@ -24,7 +24,18 @@ pub enum TopicKind {
     Cloud,
     Perception,
     Reference,
+    /// Attitude + thrust of a quadrotor (from control).
     Command,
+    /// `(V, u)` of a `nonholonomic3d` vehicle (from planning).
+    Steering,
+    /// `(V, u)` of a `unicycle` vehicle (from planning).
+    PlanarSteering,
+    /// `u` of an `integrator` vehicle (from planning).
+    Velocity,
+    /// Fitted ellipsoids of the `ellipsoids` perception pipeline.
+    Obstacles,
+    /// The ch4 law's plane of avoidance and mode, per planning step.
+    Avoidance,
     Events,
     RecorderAck,
     Stats,
@@ -75,6 +86,46 @@ pub enum Grant {
     Shared,
 }
 
+/// For which vehicles a per-vehicle row exists: the topics of a vehicle follow from its
+/// model, the run's perception pipeline and its strategy (a kinematic vehicle has no
+/// reference and no attitude command; only the `ellipsoids` pipeline publishes
+/// obstacles). Run-level rows always exist. The kinds are the registry keys of the
+/// sim (`[vehicles.model] kind`), sensing (`[sensing] kind`) and planning
+/// (`[strategy] kind`); their tests check that each one named here is registered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applies {
+    Always,
+    /// Vehicles of this model kind.
+    Model(&'static str),
+    /// Runs with this perception pipeline.
+    Sensing(&'static str),
+    /// Runs with this strategy.
+    Strategy(&'static str),
+}
+
+/// What decides a vehicle's topics (see [`Applies`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VehicleSetup {
+    /// `[vehicles.model] kind`.
+    pub model: String,
+    /// `[sensing] kind`.
+    pub sensing: String,
+    /// `[strategy] kind`.
+    pub strategy: String,
+}
+
+impl Applies {
+    /// Whether the row exists for a vehicle set up as `v`.
+    pub fn holds(self, v: &VehicleSetup) -> bool {
+        match self {
+            Applies::Always => true,
+            Applies::Model(m) => v.model == m,
+            Applies::Sensing(k) => v.sensing == k,
+            Applies::Strategy(k) => v.strategy == k,
+        }
+    }
+}
+
 /// Who publishes a topic.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Publisher {
@@ -111,6 +162,8 @@ pub struct TopicSpec {
     pub publisher: Publisher,
     pub cadence: Cadence,
     pub grant: Grant,
+    /// For which vehicles it exists (per-vehicle rows).
+    pub applies: Applies,
     /// An output the sim waits for before it integrates a frame (and blames its
     /// publisher for when late), in chain order.
     pub lockstep_output: bool,
@@ -157,6 +210,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "lockstep clock; `CLOCK_FINAL` on the last frame",
@@ -170,6 +224,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::State,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "ground-truth vehicle state",
@@ -183,9 +238,24 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::Camera,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "sensor points (sensor frame) with the sensor pose",
+    },
+    TopicSpec {
+        kind: TopicKind::Obstacles,
+        pattern: "v{v}/obstacles",
+        scope: Scope::Vehicle,
+        schema: Obstacles::schema,
+        slice_header: None,
+        publisher: Publisher::Role(Role::Sensing),
+        cadence: Cadence::Camera,
+        grant: Grant::No,
+        applies: Applies::Sensing("ellipsoids"),
+        recorded: true,
+        lockstep_output: false,
+        summary: "fitted obstacle ellipsoids, T_i and the heading test (ch4 sensing)",
     },
     TopicSpec {
         kind: TopicKind::Perception,
@@ -196,6 +266,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Sensing),
         cadence: Cadence::Camera,
         grant: Grant::HandOver,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: true,
         summary: "nearest obstacle, d, ḋ and the safe direction",
@@ -209,9 +280,24 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::HandOver,
+        applies: Applies::Model("quadrotor"),
         recorded: true,
         lockstep_output: true,
         summary: "trajectory reference p_r, v_r, a_r, ψ_r for the tracking controller",
+    },
+    TopicSpec {
+        kind: TopicKind::Avoidance,
+        pattern: "v{v}/avoidance",
+        scope: Scope::Vehicle,
+        schema: AvoidanceState::schema,
+        slice_header: None,
+        publisher: Publisher::Role(Role::Planning),
+        cadence: Cadence::Planning,
+        grant: Grant::No,
+        applies: Applies::Strategy("reactive_ch4"),
+        recorded: true,
+        lockstep_output: false,
+        summary: "the ch4 law per step: mode, plane of avoidance n_Pav, i_n, Γ, (V, u)",
     },
     TopicSpec {
         kind: TopicKind::Command,
@@ -222,9 +308,52 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Control),
         cadence: Cadence::Control,
         grant: Grant::HandOver,
+        applies: Applies::Model("quadrotor"),
         recorded: true,
         lockstep_output: true,
-        summary: "attitude + thrust setpoint to the vehicle (one publisher)",
+        summary: "attitude + thrust setpoint to a quadrotor (one publisher)",
+    },
+    TopicSpec {
+        kind: TopicKind::Steering,
+        pattern: "v{v}/steering",
+        scope: Scope::Vehicle,
+        schema: SteeringCommand::schema,
+        slice_header: None,
+        publisher: Publisher::Role(Role::Planning),
+        cadence: Cadence::Planning,
+        grant: Grant::HandOver,
+        applies: Applies::Model("nonholonomic3d"),
+        recorded: true,
+        lockstep_output: true,
+        summary: "(V, u) to a nonholonomic3d vehicle (one publisher)",
+    },
+    TopicSpec {
+        kind: TopicKind::PlanarSteering,
+        pattern: "v{v}/planar_steering",
+        scope: Scope::Vehicle,
+        schema: PlanarSteering::schema,
+        slice_header: None,
+        publisher: Publisher::Role(Role::Planning),
+        cadence: Cadence::Planning,
+        grant: Grant::HandOver,
+        applies: Applies::Model("unicycle"),
+        recorded: true,
+        lockstep_output: true,
+        summary: "(V, u) to a unicycle vehicle (one publisher)",
+    },
+    TopicSpec {
+        kind: TopicKind::Velocity,
+        pattern: "v{v}/velocity",
+        scope: Scope::Vehicle,
+        schema: VelocityCommand::schema,
+        slice_header: None,
+        publisher: Publisher::Role(Role::Planning),
+        cadence: Cadence::Planning,
+        grant: Grant::HandOver,
+        applies: Applies::Model("integrator"),
+        recorded: true,
+        lockstep_output: true,
+        summary: "velocity u to an integrator vehicle (one publisher)",
     },
     TopicSpec {
         kind: TopicKind::Events,
@@ -235,6 +364,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Roles(&[Role::Sim, Role::Planning]),
         cadence: Cadence::Sporadic,
         grant: Grant::Shared,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "mode switches, goal reached, collisions",
@@ -248,6 +378,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Roles(&[Role::Sim, Role::Recorder]),
         cadence: Cadence::Sporadic,
         grant: Grant::Shared,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "run-level events: faults, run end",
@@ -261,6 +392,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::Final,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: true,
         lockstep_output: false,
         summary: "end-of-run statistics of the sim",
@@ -274,6 +406,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Role(Role::Recorder),
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: false,
         lockstep_output: false,
         summary: "the recorder's acknowledgement of every clock frame",
@@ -287,6 +420,7 @@ pub const TABLE: &[TopicSpec] = &[
         publisher: Publisher::Participant,
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
+        applies: Applies::Always,
         recorded: false,
         lockstep_output: false,
         summary: "a custom lockstep participant's acknowledgement of every clock frame",
@@ -319,6 +453,26 @@ macro_rules! with_message_type {
             }
             K::Command => {
                 type $T = $crate::msgs::AttitudeThrust;
+                $body
+            }
+            K::Steering => {
+                type $T = $crate::msgs::SteeringCommand;
+                $body
+            }
+            K::PlanarSteering => {
+                type $T = $crate::msgs::PlanarSteering;
+                $body
+            }
+            K::Velocity => {
+                type $T = $crate::msgs::VelocityCommand;
+                $body
+            }
+            K::Obstacles => {
+                type $T = $crate::msgs::Obstacles;
+                $body
+            }
+            K::Avoidance => {
+                type $T = $crate::msgs::AvoidanceState;
                 $body
             }
             K::Events => {

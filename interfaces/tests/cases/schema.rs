@@ -31,7 +31,8 @@ fn field_offsets_and_sizes_tile_the_struct_without_gaps() {
 #[test]
 fn every_message_starts_with_the_header() {
     for s in all_schemas() {
-        if matches!(s.short_name(), "Header" | "Point") {
+        // Element types nested in messages, not messages.
+        if matches!(s.short_name(), "Header" | "Point" | "FittedEllipsoid") {
             continue;
         }
         let first = &s.fields[0];

@@ -71,7 +71,9 @@ struct Sample {
 fn sample(sc: &Scenario) -> Sample {
     let sch = Schedule::new(sc);
     let mut node = ControlNode::new(sc).expect("valid gains");
-    let mut vehicle = SimVehicle::new(0, &sc.vehicles[0], sc.seed).expect("valid vehicle");
+    let world = aviary_sim::scene::world_from_config(&sc.world).expect("valid world");
+    let mut sensors = aviary_sim::sensors::SensorFactory::default();
+    let mut vehicle = SimVehicle::new(0, sc, &world, &mut sensors).expect("valid vehicle");
     let sample_frame = Schedule::last_due(sch.control_period, (SAMPLE_AT_S / sc.dt()) as u64);
     for frame in 0.. {
         let stamp = sch.stamp_ns(frame);

@@ -1,10 +1,17 @@
 //! Parameters of the chapter-4 3D reactive navigation strategy, under the thesis's
-//! names.
+//! names: the `[strategy]` table of a `kind = "reactive_ch4"` scenario (scenario keys in
+//! brackets below; those shared with `reactive_ch5` are spelled the same: `V_bar`, `C`,
+//! `c_tolerance`), with one set of defaults and one validator ([`Ch4Params::validate`],
+//! which `aviary check` runs through [`crate::strategies`] as [`Ch4Params::check`]).
 //!
 //! Defaults: the ch. 4 simulation values (§"Simulation Results": `V̄ = V_max = 1 m/s`,
 //! `ū = 1.5 rad/s`, `d₀ = 1 m`, `ε = 0.5`, `C = 2.5`, `δ = 0.5`, `γ = 1`) plus choices for
 //! what the thesis leaves open (the R2 heading tolerance `ε̄`, the R1 tolerance, the goal
 //! tolerance, the pure-pursuit law of mode M2), each justified on its field.
+
+use aviary_interfaces::scenario::FieldError;
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
 
 use crate::switching_rules::SwitchingRules;
 
@@ -12,7 +19,10 @@ use crate::switching_rules::SwitchingRules;
 /// the thesis gives no formula). Both turn along the steering map of ch. 5 eq.
 /// `equ:ch5:u_pp`, `F(a, G − s)` (the unit vector ⟂ `a` towards the goal), at a rate
 /// bounded by `ū`; `θ` [rad] is the angle from `a` to `G − s`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+///
+/// Scenario key `pursuit`: `"max_rate"` or `{ proportional = { gain = 2.0 } }`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 #[non_exhaustive]
 pub enum PursuitLaw {
     /// `u = min(ū, θ/dt) F(a, G − s)`: the fastest turn (`ū`) that does not overshoot the
@@ -32,20 +42,25 @@ pub enum PursuitLaw {
 
 /// Parameters of the chapter-4 strategy (thesis ch. 4 names). Validate with
 /// [`Ch4Params::validate`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct Ch4Params {
     /// `V̄` [m/s]: the speed of both modes (eq. `equ:ch4:navigationLaw3D`, and M2's
-    /// "maximum speed"). Default 1.0 (= `V_max` in the thesis simulations).
+    /// "maximum speed") (`V_bar`). Default 1.0 (= `V_max` in the thesis simulations);
+    /// must not exceed the vehicle model's `V_max`.
+    #[serde(rename = "V_bar")]
     pub v_bar: f64,
     /// `ū` [rad/s]: bound on `‖u‖` (eq. `equ:ch4:model3D`) and the magnitude of the
-    /// avoidance law. Default 1.5. `R_min = V̄/ū` = 0.67 m at the defaults.
+    /// avoidance law. Default 1.5 (thesis); must not exceed the vehicle model's `ū`.
+    /// `R_min = V̄/ū` = 0.67 m at the defaults.
     pub u_bar: f64,
     /// `d₀` [m]: desired distance to the obstacle in M1 (`d₀ > d_safe > 0`). Default 1.0.
     pub d0: f64,
     /// `ε` [m]: R2 fires within `d ≤ d₀ + ε`; also the guard band below `d₀` (see
     /// `reactive_ch4`). Default 0.5. Must satisfy `ε < d₀` and `d₀ + ε < C`.
     pub epsilon: f64,
-    /// `C` [m]: R1 threshold distance. Default 2.5.
+    /// `C` [m] (`C`): R1 threshold distance. Default 2.5. Must exceed `d₀ + ε`.
+    #[serde(rename = "C")]
     pub c: f64,
     /// `δ` [m]: saturation width of `χ`. Default 0.5.
     pub delta: f64,
@@ -59,15 +74,18 @@ pub struct Ch4Params {
     /// direction (`G ∈ P_av` by Assumption 1); the pursuit that follows has at most
     /// 0.05 rad left to turn (33 ms at `ū`).
     pub epsilon_bar: f64,
-    /// R1 tolerance [m]: R1 fires for `d ≤ C + r1_tolerance` and `ḋ < 0` (the ch. 5
+    /// R1 tolerance [m] (`c_tolerance`): R1 fires for `d ≤ C + r1_tolerance` and `ḋ < 0` (the ch. 5
     /// remark; the ch. 4 "`d(τ) = C`" cannot be met exactly by sampled distances).
     /// Default 0.05 m: five 10 ms steps at 1 m/s, 1.5 frames of a 30 Hz sensor.
+    #[serde(rename = "c_tolerance")]
     pub r1_tolerance: f64,
     /// Goal tolerance [m]: within it the goal counts as reached and the vehicle stops
     /// (`V = 0`, `u = 0`) until the goal moves. The thesis asks `s(t_f) = G`, which a
     /// vehicle at `V̄ > 0` with `R_min > 0` can only pass through; the pursuit heads
     /// straight at `G` (`F` = 0 on the goal direction), so any tolerance above the
-    /// distance of one step, `V̄ dt` (0.01 m), is met. Default 0.05 m.
+    /// distance of one step, `V̄ dt` (0.01 m), is met. Default 0.05 m. `aviary check`
+    /// requires `goal_tolerance ≥ V̄ dt / 2` for the scenario's planning step `dt` (a
+    /// sample of the straight pursuit falls that close to `G`).
     pub goal_tolerance: f64,
     /// The pursuit law of mode M2. Default [`PursuitLaw::MaxRate`].
     pub pursuit: PursuitLaw,
@@ -158,6 +176,7 @@ impl Ch4Params {
             check("pursuit.gain", gain, gain > 0.0, positive)?;
         }
         check("epsilon", self.epsilon, self.epsilon < self.d0, "< d0")?;
+        check("c", self.c, self.c > self.d0, "> d0")?;
         check(
             "c",
             self.c,
@@ -167,9 +186,37 @@ impl Ch4Params {
         Ok(())
     }
 
+    /// [`Ch4Params::validate`] as a scenario [`FieldError`], the field under its
+    /// scenario key (`V_bar`, `C`, `pursuit.proportional.gain`, …).
+    pub fn check(&self) -> Result<(), FieldError> {
+        self.validate().map_err(
+            |Ch4ParamsError::Invalid {
+                 field,
+                 value,
+                 requirement,
+             }| {
+                FieldError::new(
+                    scenario_key(field),
+                    format!("{value}: must be {requirement}"),
+                )
+            },
+        )
+    }
+
     /// `R_min = V̄/ū` [m]: the turning radius of both laws at full turn.
     pub fn min_turn_radius(&self) -> f64 {
         self.v_bar / self.u_bar
+    }
+}
+
+/// The scenario key of a [`Ch4Params`] field (its serde name).
+fn scenario_key(field: &str) -> &str {
+    match field {
+        "v_bar" => "V_bar",
+        "c" => "C",
+        "r1_tolerance" => "c_tolerance",
+        "pursuit.gain" => "pursuit.proportional.gain",
+        f => f,
     }
 }
 

@@ -1,5 +1,7 @@
-//! aviary-planning: the thesis chapter-5 reactive trajectory generator, as pure library
-//! code (no IPC).
+//! aviary-planning: the thesis's navigation strategies as pure library code (no IPC),
+//! behind one [`Strategy`] seam and the `[strategy] kind` registry ([`strategies`]):
+//! `reactive_ch5` (a trajectory reference for a quadrotor's controller) and
+//! `reactive_ch4` (steering `(V, u)` of a nonholonomic vehicle).
 //!
 //! A kinematic reference model (eq. `equ:ch5:model3D`) is steered by pure pursuit
 //! (mode M1, eq. `equ:ch5:u_pp`) or by the sliding-mode obstacle-avoidance law in a fixed
@@ -10,6 +12,11 @@
 //! directly: pure pursuit at `V̄` (its mode M2) or the sliding-mode law in the plane of
 //! avoidance `n_Pav = T_i × a(τ)` (its mode M1, eq. `equ:ch4:navigationLaw3D`), same
 //! rules R1/R2; each step yields the inputs `V`, `u` ([`reactive_ch4::step`]).
+//!
+//! The planning process runs every strategy through [`StrategyNode`] (joins the state
+//! of each planning frame with the observation of the last camera frame, steps the
+//! vehicle's [`Strategy`], builds the messages); `main.rs` picks the strategy type with
+//! [`strategies::visit`] and only wires its topics.
 //!
 //! ```text
 //! steering_map        F(w₁, w₂), f(w₁, w₂)
@@ -23,10 +30,16 @@
 //! reactive_ch4        Ch4State, step(): ch. 4 mode machine (M1 avoidance, M2 pursuit)
 //! ch5_params          Ch5Params: the `[strategy]` table (thesis names, ch. 5 defaults,
 //!                     validation)
-//! strategies          the `[strategy] kind` registry (what `aviary check` runs)
+//! strategy            the Strategy trait: per vehicle per planning frame, state +
+//!                     observation in; command, diagnostic, events out
+//! strategy_node       StrategyNode<S>: a scenario's planning role per frame, no IPC
+//! strategies          the `[strategy] kind` registry (what `aviary check` runs, what
+//!                     the process serves), cross-checks
 //! reactive_ch5        Ch5State, step(): mode machine and planner step
-//! node                PlanningNode: a scenario's planning role per frame (state +
-//!                     perception in, reference + mode-switch event out), no IPC
+//! ch5_strategy        Ch5Strategy: reactive_ch5 (Perception → TrajectoryReference)
+//! ch4_strategy        Ch4Strategy: reactive_ch4 (Obstacles → SteeringCommand,
+//!                     AvoidanceState)
+//! node                PlanningNode = StrategyNode<Ch5Strategy> under resim's names
 //! ```
 //!
 //! ```
@@ -47,7 +60,9 @@
 
 pub mod avoidance_sign;
 pub mod ch4_params;
+pub mod ch4_strategy;
 pub mod ch5_params;
+pub mod ch5_strategy;
 pub mod node;
 pub mod obstacle_avoidance;
 pub mod plane_of_avoidance;
@@ -57,11 +72,15 @@ pub mod reactive_ch5;
 pub mod reference_model;
 pub mod steering_map;
 pub mod strategies;
+pub mod strategy;
+pub mod strategy_node;
 pub mod switching_rules;
 
 pub use avoidance_sign::avoidance_sign;
 pub use ch4_params::{Ch4Params, Ch4ParamsError, PursuitLaw};
+pub use ch4_strategy::Ch4Strategy;
 pub use ch5_params::{Ch5Params, Ch5ParamsError, DistanceSource, YawMode};
+pub use ch5_strategy::Ch5Strategy;
 pub use node::{PlanningNode, PlanningNodeError, PlanningOutput, PlanningStepError};
 pub use obstacle_avoidance::{saturation, sliding_variable, AvoidancePlane};
 pub use plane_of_avoidance::PlaneOfAvoidance;
@@ -73,4 +92,7 @@ pub use reactive_ch5::{
 };
 pub use reference_model::{ReferenceModel, ReferenceState};
 pub use steering_map::{perpendicular_component, steering_map};
+pub use strategies::StrategyVisitor;
+pub use strategy::{Diagnostic, Message, Strategy, StrategyInput, StrategyOutput};
+pub use strategy_node::{StrategyNode, StrategyStepError};
 pub use switching_rules::SwitchingRules;

@@ -1,15 +1,16 @@
-//! The planning node: the per-frame logic of the planning process, with no IPC in it,
-//! so the process (`main.rs`) and re-simulation against a recording (`aviary resim`)
-//! run the same code.
+//! The planning node of a `reactive_ch5` scenario: the per-frame logic of the planning
+//! process for the chapter-5 strategy, with no IPC in it, so the process (`main.rs`) and
+//! re-simulation against a recording (`aviary resim`) run the same code.
 //!
 //! For every vehicle it joins the state of each planning frame k (the trigger) with the
-//! perception of the last camera frame ≤ k ([`StepJoin`]), steps the ch5 reactive
-//! generator ([`step`]: rules R1/R2, pure pursuit eq. `equ:ch5:u_pp` or the
-//! avoidance law eq. `equ:ch5:navigationLaw3D`, reference model eq. `equ:ch5:model3D`)
-//! and builds the messages the process publishes: the [`TrajectoryReference`]
-//! (p_r, v_r, a_r, ψ_r) stamped with the trigger's frame and sim time, and a
-//! `MODE_SWITCH` [`Event`] when the mode changed. Header `seq` is left 0 (the bus fills
-//! it).
+//! perception of the last camera frame ≤ k and steps the ch5 reactive generator
+//! ([`Ch5Strategy`]: rules R1/R2, pure pursuit eq. `equ:ch5:u_pp` or the avoidance law
+//! eq. `equ:ch5:navigationLaw3D`, reference model eq. `equ:ch5:model3D`); it builds the
+//! messages the process publishes: the [`TrajectoryReference`] (p_r, v_r, a_r, ψ_r)
+//! stamped with the trigger's frame and sim time, and a `MODE_SWITCH` [`Event`] when the
+//! mode changed. Header `seq` is left 0 (the bus fills it). It is
+//! [`StrategyNode<Ch5Strategy>`] under the names `aviary resim` uses; other strategies
+//! run through [`StrategyNode`] directly.
 //!
 //! ```
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -26,19 +27,13 @@
 //! # Ok(()) }
 //! ```
 
-use aviary_interfaces::math::Vec3;
-use aviary_interfaces::msgs::{
-    event_kind, Event, Header, Perception, State, TrajectoryReference, MODE_OBSTACLE_AVOIDANCE,
-    MODE_PURE_PURSUIT,
-};
+use aviary_interfaces::msgs::{Event, Perception, State, TrajectoryReference};
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
-use aviary_interfaces::schedule::{Schedule, StepJoin, VehicleJoins};
 
 use crate::ch5_params::Ch5Params;
-use crate::reactive_ch5::{step, Ch5InitError, Ch5State, Mode, ObstacleObservation, PlannerInput};
-
-/// `Event::source` of the planner's mode-switch events.
-pub const EVENT_SOURCE: &str = "planning";
+pub use crate::ch5_strategy::{mode_code, Ch5Strategy, EVENT_SOURCE};
+use crate::reactive_ch5::Ch5InitError;
+use crate::strategy_node::{StrategyNode, StrategyStepError};
 
 /// Why [`PlanningNode::new`] failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -63,9 +58,18 @@ pub enum PlanningStepError {
     Init {
         /// Vehicle index.
         vehicle: usize,
-        /// What [`Ch5State::new`] said.
+        /// What [`crate::Ch5State::new`] said.
         source: Ch5InitError,
     },
+}
+
+impl From<StrategyStepError<Ch5InitError>> for PlanningStepError {
+    fn from(e: StrategyStepError<Ch5InitError>) -> Self {
+        match e {
+            StrategyStepError::UnknownVehicle(u) => Self::UnknownVehicle(u),
+            StrategyStepError::Strategy { vehicle, source } => Self::Init { vehicle, source },
+        }
+    }
 }
 
 /// What one planning step of one vehicle publishes.
@@ -78,68 +82,42 @@ pub struct PlanningOutput {
     pub mode_switch: Option<Event>,
 }
 
-/// `TrajectoryReference::mode` of a planner mode.
-pub fn mode_code(m: Mode) -> u32 {
-    match m {
-        Mode::ObstacleAvoidance => MODE_OBSTACLE_AVOIDANCE,
-        _ => MODE_PURE_PURSUIT,
-    }
-}
-
-/// The planning role of a whole scenario: parameters, goals and, per vehicle, the
-/// planner state (created at the vehicle's first planning frame) and the input join.
+/// The planning role of a `reactive_ch5` scenario: parameters, goals and, per vehicle,
+/// the planner state (created at the vehicle's first planning frame) and the input join.
 /// Everything a step depends on is in here, so the same inputs give the same outputs,
 /// bit for bit.
 #[derive(Debug, Clone)]
 pub struct PlanningNode {
-    params: Ch5Params,
-    goals: Vec<Vec3>,
-    planners: Vec<Option<Ch5State>>,
-    joins: VehicleJoins<State, Perception>,
-    /// Planner step [s]: planning period × frame length.
-    dt: f64,
+    inner: StrategyNode<Ch5Strategy>,
 }
 
 impl PlanningNode {
     /// The node of `scenario` (its `[strategy]`, vehicle goals, rates); validates the
-    /// planner parameters.
+    /// planner parameters and that the strategy is `reactive_ch5`.
     pub fn new(scenario: &Scenario) -> Result<Self, PlanningNodeError> {
-        let schedule = Schedule::new(scenario);
-        let params = crate::strategies::ch5_params(scenario)?;
-        let n = scenario.vehicles.len();
-        Ok(PlanningNode {
-            params,
-            goals: scenario
-                .vehicles
-                .iter()
-                .map(|v| Vec3::from(v.goal))
-                .collect(),
-            planners: vec![None; n],
-            joins: VehicleJoins::new(n, |v| {
-                StepJoin::new(schedule.planning_period, schedule.camera_period(v))
-            }),
-            dt: schedule.planning_period as f64 * scenario.dt(),
+        Ok(Self {
+            inner: StrategyNode::new(scenario)?,
         })
     }
 
     /// Planner parameters in use.
     pub fn params(&self) -> &Ch5Params {
-        &self.params
+        self.inner.config()
     }
 
     /// Number of vehicles.
     pub fn vehicles(&self) -> usize {
-        self.joins.len()
+        self.inner.vehicles()
     }
 
     /// Planner step [s].
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.inner.dt()
     }
 
     /// A state of vehicle `v` (in frame order); only planning frames trigger a step.
     pub fn push_state(&mut self, v: usize, state: State) -> Result<(), UnknownVehicle> {
-        self.joins.push_trigger(v, state.header.frame, state)
+        self.inner.push_state(v, state)
     }
 
     /// A perception of vehicle `v` (in frame order).
@@ -148,68 +126,15 @@ impl PlanningNode {
         v: usize,
         perception: Perception,
     ) -> Result<(), UnknownVehicle> {
-        self.joins
-            .push_input(v, perception.header.frame, perception)
+        self.inner.push_observation(v, perception)
     }
 
     /// Runs vehicle `v`'s next due step, if its inputs are there: `None` while the
     /// oldest pending planning frame still waits for its perception. Call until `None`.
     pub fn next_output(&mut self, v: usize) -> Result<Option<PlanningOutput>, PlanningStepError> {
-        let Some((k, s, p)) = self.joins.next_step(v)? else {
-            return Ok(None);
-        };
-        let goal = self.goals[v];
-        let params = &self.params;
-        let planner = match &mut self.planners[v] {
-            Some(pl) => pl,
-            slot => slot.insert(
-                Ch5State::new(s.position(), s.velocity(), goal, params)
-                    .map_err(|source| PlanningStepError::Init { vehicle: v, source })?,
-            ),
-        };
-        let obstacle = (p.obstacle_seen != 0).then(|| ObstacleObservation {
-            distance: p.distance,
-            distance_rate: p.distance_rate,
-            nearest_point: Vec3::from(p.nearest_point),
-            safe_direction: Vec3::from(p.safe_direction),
-        });
-        let out = step(
-            planner,
-            params,
-            &PlannerInput {
-                goal,
-                dt: self.dt,
-                obstacle,
-            },
-        );
-        let header = Header::new(v as u32, k, s.header.stamp_ns, 0);
-        let reference = TrajectoryReference {
-            header,
-            position: out.position.into(),
-            velocity: out.velocity.into(),
-            acceleration: out.acceleration.into(),
-            yaw: out.yaw,
-            yaw_rate: 0.0,
-            mode: mode_code(out.mode),
-            pad: 0,
-        };
-        let mode_switch = out.switch.map(|sw| {
-            let text = format!(
-                "vehicle {v}: {:?} -> {:?} ({:?}) at d = {:.3} m",
-                sw.from, sw.to, sw.reason, out.distance
-            );
-            Event::new(
-                header,
-                event_kind::MODE_SWITCH,
-                mode_code(sw.to),
-                f64::from(mode_code(sw.from)),
-                EVENT_SOURCE,
-                &text,
-            )
-        });
-        Ok(Some(PlanningOutput {
-            reference,
-            mode_switch,
+        Ok(self.inner.next_output(v)?.map(|o| PlanningOutput {
+            reference: o.command,
+            mode_switch: o.mode_switch,
         }))
     }
 }
@@ -217,6 +142,8 @@ impl PlanningNode {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use aviary_interfaces::msgs::{event_kind, Header, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT};
+    use aviary_interfaces::schedule::Schedule;
 
     const DEFAULT: &str = include_str!("../../../sim/scenarios/default.toml");
 
@@ -354,6 +281,75 @@ mod tests {
                     .map(|e| aviary_interfaces::zero_copy::as_bytes(&e).to_vec()),
                 y.mode_switch
                     .map(|e| aviary_interfaces::zero_copy::as_bytes(&e).to_vec())
+            );
+        }
+    }
+
+    /// The seam moved the chapter-5 step behind [`crate::Strategy`]: the messages must
+    /// be exactly what the planner step gives, built as the pre-seam node built them
+    /// (the recordings of `reactive_ch5` do not change).
+    #[test]
+    fn the_outputs_are_the_planner_step_verbatim() {
+        use crate::reactive_ch5::{step, Ch5State, ObstacleObservation, PlannerInput};
+        use aviary_interfaces::math::Vec3;
+        use aviary_interfaces::zero_copy::as_bytes;
+
+        let sc = scenario();
+        let sch = Schedule::new(&sc);
+        let last = 9000;
+        let outs = fly(&sc, last);
+        let params = crate::strategies::ch5_params(&sc).expect("valid");
+        let goal = Vec3::from(sc.vehicles[0].goal);
+        let dt = sch.planning_period as f64 * sc.dt();
+        let mut planner: Option<Ch5State> = None;
+        let mut expected = Vec::new();
+        for k in (0..=last).filter(|f| Schedule::due(sch.planning_period, *f)) {
+            let s = state(&sc, k);
+            let p = perception(&sc, Schedule::last_due(sch.camera_period(0), k));
+            let pl = planner.get_or_insert_with(|| {
+                Ch5State::new(s.position(), s.velocity(), goal, &params).expect("finite")
+            });
+            let obstacle = (p.obstacle_seen != 0).then(|| ObstacleObservation {
+                distance: p.distance,
+                distance_rate: p.distance_rate,
+                nearest_point: Vec3::from(p.nearest_point),
+                safe_direction: Vec3::from(p.safe_direction),
+            });
+            let out = step(pl, &params, &PlannerInput { goal, dt, obstacle });
+            let header = Header::new(0, k, s.header.stamp_ns, 0);
+            let reference = TrajectoryReference {
+                header,
+                position: out.position.into(),
+                velocity: out.velocity.into(),
+                acceleration: out.acceleration.into(),
+                yaw: out.yaw,
+                yaw_rate: 0.0,
+                mode: mode_code(out.mode),
+                pad: 0,
+            };
+            let mode_switch = out.switch.map(|sw| {
+                let text = format!(
+                    "vehicle {}: {:?} -> {:?} ({:?}) at d = {:.3} m",
+                    0, sw.from, sw.to, sw.reason, out.distance
+                );
+                Event::new(
+                    header,
+                    event_kind::MODE_SWITCH,
+                    mode_code(sw.to),
+                    f64::from(mode_code(sw.from)),
+                    EVENT_SOURCE,
+                    &text,
+                )
+            });
+            expected.push((reference, mode_switch));
+        }
+        assert_eq!(outs.len(), expected.len());
+        assert!(outs.iter().any(|o| o.mode_switch.is_some()));
+        for (o, (r, e)) in outs.iter().zip(&expected) {
+            assert_eq!(as_bytes(&o.reference), as_bytes(r));
+            assert_eq!(
+                o.mode_switch.map(|e| as_bytes(&e).to_vec()),
+                e.map(|e| as_bytes(&e).to_vec())
             );
         }
     }

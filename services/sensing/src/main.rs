@@ -1,14 +1,17 @@
-//! The sensing process: for every cloud of every vehicle, the nearest obstacle (d, ḋ,
-//! nearest point) and the safe direction i_T, published as `Perception` stamped with
-//! the cloud's frame. Blocks on the clouds' events; exits on the final clock.
+//! The sensing process: one perception pipeline per vehicle, of the kind `[sensing]`
+//! names ([`aviary_sensing::pipelines`]); for every cloud of every vehicle it steps the
+//! pipeline and publishes, stamped with the cloud's frame, first the pipeline's extra
+//! message (`Obstacles` of the `ellipsoids` pipeline), then `Perception`, which the
+//! lockstep waits for. Blocks on the clouds' events; exits on the final clock.
 
-use anyhow::{Context, Result};
+use anyhow::{ensure, Context, Result};
 use aviary_interfaces::bus::{exit_on_error, ProcessContext};
 use aviary_interfaces::math::Vec3;
-use aviary_interfaces::msgs::{Header, Perception, State};
+use aviary_interfaces::msgs::{frame_id, Header, State};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schedule::InputQueue;
-use aviary_sensing::{perceive, CloudInput, SensingParams, SensingState};
+use aviary_sensing::pipelines::{self, ELLIPSOIDS};
+use aviary_sensing::{perception_message, CloudInput, FrameInput};
 
 fn main() {
     exit_on_error("aviary-sensing", run());
@@ -18,6 +21,12 @@ fn run() -> Result<()> {
     let ctx = ProcessContext::start(Role::Sensing).context("sensing start-up")?;
     let t = &ctx.topics;
     let n = t.vehicles();
+    let mut pipelines = pipelines::build(&ctx.scenario).context("perception pipelines")?;
+    ensure!(
+        pipelines.len() == n as usize,
+        "{} pipelines for {n} vehicles",
+        pipelines.len()
+    );
     let clock = ctx.bus.subscriber(&t.clock())?;
     let clouds = (0..n)
         .map(|v| ctx.bus.cloud_subscriber(&t.cloud(v)))
@@ -26,35 +35,31 @@ fn run() -> Result<()> {
         .map(|v| ctx.bus.subscriber(&t.state(v)))
         .collect::<Result<Vec<_>, _>>()?;
     // A vehicle whose perception is granted to a custom process is its business.
-    let mut out = (0..n)
+    let mut perception_out = (0..n)
         .map(|v| ctx.owned_publisher(&t.perception(v)))
         .collect::<Result<Vec<_>, _>>()?;
-
-    let mut params = Vec::new();
-    for v in &ctx.scenario.vehicles {
-        let mut p = SensingParams::default();
-        p.max_range = p.max_range.min(v.camera.range_max);
-        p.safe_direction.override_direction = v.i_t.map(Vec3::from);
-        p.validate()
-            .with_context(|| format!("sensing parameters of vehicle `{}`", v.name))?;
-        params.push(p);
-    }
+    // The `obstacles` rows exist only for the `ellipsoids` pipeline.
+    let mut obstacles_out = (0..n)
+        .map(|v| match pipelines[v as usize].kind() {
+            ELLIPSOIDS => ctx.owned_publisher(&t.obstacles(v)),
+            _ => Ok(None),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let goals: Vec<Vec3> = ctx
         .scenario
         .vehicles
         .iter()
         .map(|v| Vec3::from(v.goal))
         .collect();
-    let mut state: Vec<SensingState> = (0..n).map(|_| SensingState::default()).collect();
     let mut latest: Vec<InputQueue<State>> = (0..n).map(|_| InputQueue::default()).collect();
 
     let mut points: Vec<[f32; 3]> = Vec::new();
     let inputs = clouds.iter().map(|c| c.listener()).collect();
     ctx.serve(&clock, inputs, || -> Result<()> {
         for v in 0..n as usize {
-            let Some(out) = out[v].as_mut() else {
+            if perception_out[v].is_none() && obstacles_out[v].is_none() {
                 continue;
-            };
+            }
             loop {
                 // States before each cloud: every state up to a cloud's frame was sent
                 // before that cloud, so draining right before receiving the cloud has
@@ -70,15 +75,12 @@ fn run() -> Result<()> {
                     break;
                 };
                 let frame = h.header.frame;
-                let vehicle_state = latest[v].latest_until(frame);
-                let (position, velocity) = match &vehicle_state {
-                    Some(s) => (s.position(), s.velocity()),
-                    None => (Vec3::from(h.sensor_position), Vec3::zeros()),
+                let (position, velocity, attitude) = match latest[v].latest_until(frame) {
+                    Some(s) => (s.position(), s.velocity(), Some(s.attitude())),
+                    None => (Vec3::from(h.sensor_position), Vec3::zeros(), None),
                 };
-                let p = perceive(
-                    &mut state[v],
-                    &params[v],
-                    &CloudInput {
+                let out = pipelines[v].process(&FrameInput {
+                    cloud: CloudInput {
                         points: &points,
                         sensor_pose: h.sensor_pose(),
                         vehicle_position: position,
@@ -86,16 +88,18 @@ fn run() -> Result<()> {
                         goal: goals[v],
                         stamp: h.header.stamp_ns as f64 * 1e-9,
                     },
-                );
-                out.publish(Perception {
-                    header: Header::new(v as u32, frame, h.header.stamp_ns, 0),
-                    distance: p.d,
-                    distance_rate: p.d_dot,
-                    nearest_point: p.nearest_point.into(),
-                    safe_direction: p.safe_direction.into(),
-                    cloud_points: p.cloud_points as u32,
-                    obstacle_seen: u32::from(p.obstacle_seen),
-                })?;
+                    attitude,
+                });
+                let header = Header::new(v as u32, frame, h.header.stamp_ns, frame_id::WORLD);
+                // Obstacles first: the lockstep moves on once Perception has arrived.
+                if let (Some(publisher), Some(mut msg)) = (obstacles_out[v].as_mut(), out.obstacles)
+                {
+                    msg.header = header;
+                    publisher.publish(msg)?;
+                }
+                if let Some(publisher) = perception_out[v].as_mut() {
+                    publisher.publish(perception_message(&out.perception, header))?;
+                }
             }
         }
         Ok(())

@@ -22,7 +22,8 @@ use crate::group::{
 use crate::manifest::RunManifest;
 use crate::summary::{summarize, RunSummary};
 
-/// Built-in roles in start order (the sim last: it waits for the start signal).
+/// Built-in roles in start order (the sim last: it waits for the start signal); a run
+/// spawns those its scenario needs ([`group_roles`]).
 pub const ROLES: [Role; 5] = [
     Role::Recorder,
     Role::Sensing,
@@ -30,6 +31,17 @@ pub const ROLES: [Role; 5] = [
     Role::Control,
     Role::Sim,
 ];
+
+/// The built-in roles of a run, in start order: every role that publishes a topic
+/// existing in it (the topic table's rows that apply to its vehicles), so a scenario of
+/// kinematic vehicles — commanded by planning, with no `[control]` — has no control
+/// process.
+pub fn group_roles(topics: &Topics) -> Vec<Role> {
+    ROLES
+        .into_iter()
+        .filter(|r| topics.publishes(*r))
+        .collect()
+}
 
 /// Why a run stopped early.
 #[derive(Debug)]
@@ -132,7 +144,8 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         req.source.display()
     );
     let mut group = Group::new(run);
-    for role in ROLES {
+    let roles = group_roles(&topics);
+    for role in roles.iter().copied() {
         let pid = group.spawn(role_launch(role, run, &scenario_path, req.output)?)?;
         eprintln!("aviary: spawned {role} (pid {pid})");
     }
@@ -174,7 +187,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         // Readiness: roles first, then the custom processes (whose topics exist by
         // then), then the start signal.
         if !started {
-            let roles_ready = ROLES.iter().all(|r| ready_ids.contains(&(r.id() as u64)));
+            let roles_ready = roles.iter().all(|r| ready_ids.contains(&(r.id() as u64)));
             if roles_ready && !processes_spawned {
                 for (i, p) in scenario.processes.iter().enumerate() {
                     let pid = group.spawn(process_launch(p, i, run, &scenario_path)?)?;
@@ -189,10 +202,10 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                 started = true;
                 eprintln!(
                     "aviary: all {} processes ready; running",
-                    ROLES.len() + scenario.processes.len()
+                    roles.len() + scenario.processes.len()
                 );
             } else if Instant::now() > startup_deadline {
-                let mut missing: Vec<String> = ROLES
+                let mut missing: Vec<String> = roles
                     .iter()
                     .filter(|r| !ready_ids.contains(&(r.id() as u64)))
                     .map(|r| r.to_string())

@@ -1,6 +1,7 @@
 //! The whole validation of a scenario: the scenario layer's own checks
 //! ([`Scenario::from_toml_str`]), then every crate's validation of the sections it owns
-//! (`[strategy]` by planning, `[control]` by control). `aviary check`, `aviary run`,
+//! (vehicle models and sensors by the sim, `[sensing]` by sensing, `[strategy]` by planning, `[control]` by
+//! control). `aviary check`, `aviary run`,
 //! attach files and `resim --set` all go through here, so nothing they accept fails
 //! validation after the processes are spawned.
 
@@ -11,6 +12,8 @@ use aviary_interfaces::scenario::{Scenario, ScenarioError};
 /// Every crate-owned check of a parsed scenario; the first error names its field and
 /// line.
 pub fn check(scenario: &Scenario) -> Result<(), ScenarioError> {
+    aviary_sim::models::check(scenario)?;
+    aviary_sensing::pipelines::check(scenario)?;
     aviary_planning::strategies::check(scenario)?;
     aviary_control::controllers::check(scenario)?;
     Ok(())
@@ -49,7 +52,11 @@ mod tests {
 
     /// Whether every role that parses a section of `s` accepts it.
     fn roles_accept(s: &Scenario) -> Result<(), String> {
-        aviary_planning::PlanningNode::new(s).map_err(|e| e.to_string())?;
+        for v in 0..s.vehicles.len() {
+            aviary_sim::models::build(s, v).map_err(|e| e.to_string())?;
+        }
+        aviary_sensing::pipelines::build(s).map_err(|e| e.to_string())?;
+        aviary_planning::strategies::check_node(s).map_err(|e| e.to_string())?;
         if s.control.is_some() {
             aviary_control::ControlNode::new(s).map_err(|e| e.to_string())?;
         }

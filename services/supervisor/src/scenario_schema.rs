@@ -22,11 +22,47 @@ use std::collections::BTreeSet;
 use aviary_interfaces::scenario::{KindEntry, Scenario};
 use serde_json::{json, Map, Value};
 
-/// Every crate-owned `kind` table of a scenario: its key and the registry of its kinds
-/// (the same registries [`crate::scenario_check::check`] runs).
-const SECTIONS: [(&str, &[KindEntry]); 2] = [
-    ("strategy", aviary_planning::strategies::STRATEGIES),
-    ("control", aviary_control::controllers::CONTROLLERS),
+/// Every crate-owned `kind` table of a scenario: the JSON pointer of its schema in the
+/// file schema, its name in messages, the registry of its kinds (the same registries
+/// [`crate::scenario_check::check`] runs), and whether a bare kind string is accepted.
+struct Slot {
+    pointer: &'static str,
+    name: &'static str,
+    entries: fn() -> Vec<KindEntry>,
+    bare_kind: bool,
+}
+
+const SECTIONS: [Slot; 5] = [
+    Slot {
+        pointer: "/$defs/VehicleConfig/properties/model",
+        name: "vehicles.model",
+        entries: aviary_sim::models::entries,
+        bare_kind: true,
+    },
+    Slot {
+        pointer: "/$defs/VehicleConfig/properties/sensors/items",
+        name: "vehicles.sensors",
+        entries: || aviary_interfaces::vehicles::sensors::SENSORS.to_vec(),
+        bare_kind: false,
+    },
+    Slot {
+        pointer: "/properties/sensing",
+        name: "sensing",
+        entries: || aviary_sensing::pipelines::PIPELINES.to_vec(),
+        bare_kind: false,
+    },
+    Slot {
+        pointer: "/properties/strategy",
+        name: "strategy",
+        entries: || aviary_planning::strategies::STRATEGIES.to_vec(),
+        bare_kind: false,
+    },
+    Slot {
+        pointer: "/properties/control",
+        name: "control",
+        entries: || aviary_control::controllers::CONTROLLERS.to_vec(),
+        bare_kind: false,
+    },
 ];
 
 /// Title of the published schema (what editors show for it).
@@ -36,8 +72,8 @@ const TITLE: &str = "Aviary scenario";
 /// its registry.
 pub fn scenario_schema() -> Value {
     let mut root = Scenario::file_schema().to_value();
-    for (key, entries) in SECTIONS {
-        close_kind_table(&mut root, key, entries);
+    for slot in &SECTIONS {
+        close_kind_table(&mut root, slot, &(slot.entries)());
     }
     prune_defs(&mut root);
     // `$schema`, title and description first, as a reader expects them.
@@ -54,10 +90,12 @@ pub fn scenario_schema() -> Value {
     Value::Object(out)
 }
 
-/// Replaces the open schema of the `kind` table `key` (a property of `root`) by a
-/// `oneOf` over `entries`, keeping its description; the definitions the kinds' schemas
-/// use move to `root`'s `$defs`.
-fn close_kind_table(root: &mut Value, key: &str, entries: &[KindEntry]) {
+/// Replaces the open schema of the `kind` table at `slot.pointer` by a `oneOf` over
+/// `entries`, keeping its description and default (a slot that accepts a bare kind
+/// becomes `anyOf` that enum and the table); the definitions the kinds' schemas use
+/// move to `root`'s `$defs`.
+fn close_kind_table(root: &mut Value, slot: &Slot, entries: &[KindEntry]) {
+    let key = slot.name;
     let branches: Vec<Value> = entries.iter().map(|e| kind_branch(root, e)).collect();
     let kinds: Vec<&str> = entries.iter().map(|e| e.kind).collect();
     // Every key some kind knows: a key no kind knows gets an error naming it (a failed
@@ -71,7 +109,8 @@ fn close_kind_table(root: &mut Value, key: &str, entries: &[KindEntry]) {
         }
     }
     let mut table = Map::new();
-    if let Some(d) = root.pointer(&format!("/properties/{key}/description")) {
+    let old = root.pointer(slot.pointer).cloned().unwrap_or(Value::Null);
+    if let Some(d) = old.get("description") {
         table.insert("description".into(), d.clone());
     }
     table.insert("type".into(), json!("object"));
@@ -85,7 +124,27 @@ fn close_kind_table(root: &mut Value, key: &str, entries: &[KindEntry]) {
     table.insert("required".into(), json!(["kind"]));
     table.insert("propertyNames".into(), json!({ "enum": keys }));
     table.insert("oneOf".into(), Value::Array(branches));
-    root["properties"][key] = Value::Object(table);
+    let mut closed = Value::Object(table);
+    if slot.bare_kind {
+        let description = closed.as_object_mut().and_then(|t| t.remove("description"));
+        let mut either = Map::new();
+        if let Some(d) = description {
+            either.insert("description".into(), d);
+        }
+        if let Some(d) = old.get("default") {
+            either.insert("default".into(), d.clone());
+        }
+        either.insert(
+            "anyOf".into(),
+            json!([{ "type": "string", "enum": kinds }, closed]),
+        );
+        closed = Value::Object(either);
+    } else if let (Some(d), Some(t)) = (old.get("default"), closed.as_object_mut()) {
+        t.insert("default".into(), d.clone());
+    }
+    if let Some(at) = root.pointer_mut(slot.pointer) {
+        *at = closed;
+    }
 }
 
 /// The schema of one kind's table: `kind` = its constant, then its own parameters.
@@ -308,15 +367,22 @@ mod tests {
     #[test]
     fn every_kind_is_a_closed_branch_requiring_its_constant() {
         let schema = scenario_schema();
-        for (key, entries) in SECTIONS {
-            let table = &schema["properties"][key];
+        for slot in &SECTIONS {
+            let (key, entries) = (slot.name, (slot.entries)());
+            let at = schema.pointer(slot.pointer).cloned().unwrap_or_default();
+            let table = if slot.bare_kind {
+                at["anyOf"][1].clone()
+            } else {
+                at
+            };
+            let table = &table;
             let kinds: Vec<Value> = entries.iter().map(|e| json!(e.kind)).collect();
             assert_eq!(table["properties"]["kind"]["enum"], Value::Array(kinds));
             let branches = table["oneOf"].as_array().cloned().unwrap_or_default();
             assert_eq!(branches.len(), entries.len(), "{key}");
             let known = table["propertyNames"]["enum"].as_array().cloned();
             let known = known.unwrap_or_default();
-            for (b, e) in branches.iter().zip(entries) {
+            for (b, e) in branches.iter().zip(&entries) {
                 assert_eq!(b["properties"]["kind"]["const"], json!(e.kind));
                 assert_eq!(b["required"][0], json!("kind"));
                 assert_eq!(b["additionalProperties"], json!(false), "{}", e.kind);
@@ -439,9 +505,19 @@ mod tests {
     #[test]
     fn a_kind_table_of_defaults_validates() {
         for (draft, v) in validators() {
-            for (key, entries) in SECTIONS {
-                for e in entries {
-                    let doc = edited(&format!("/{key}"), Some(json!({ "kind": e.kind })));
+            for slot in &SECTIONS {
+                // In the default scenario: the top-level tables, vehicle 0's model and
+                // a one-sensor list.
+                let (at, wrap) = match slot.name {
+                    "vehicles.model" => ("/vehicles/0/model".to_string(), false),
+                    "vehicles.sensors" => ("/vehicles/0/sensors".to_string(), true),
+                    name => (format!("/{name}"), false),
+                };
+                let key = slot.name;
+                for e in (slot.entries)() {
+                    let table = json!({ "kind": e.kind });
+                    let value = if wrap { json!([table]) } else { table };
+                    let doc = edited(&at, Some(value));
                     let errs = errors(&v, &doc);
                     let table = format!("{draft}: [{key}] kind = {}", e.kind);
                     assert!(errs.is_empty(), "{table}: {}", errs.join("; "));
@@ -525,7 +601,13 @@ mod tests {
                 })
             },
         };
-        close_kind_table(&mut root, "strategy", &[entry]);
+        let slot = Slot {
+            pointer: "/properties/strategy",
+            name: "strategy",
+            entries: Vec::new,
+            bare_kind: false,
+        };
+        close_kind_table(&mut root, &slot, &[entry]);
         prune_defs(&mut root);
         assert_eq!(root["$defs"]["Mode"], json!({ "const": "root" }));
         assert_eq!(root["$defs"]["k.Mode"], json!({ "const": "kind" }));

@@ -16,6 +16,7 @@ use aviary_sim::frame_events::{after_step, sim_event, start_contacts};
 use aviary_sim::frame_timing::FrameTiming;
 use aviary_sim::recorder_lag::PublishedClocks;
 use aviary_sim::run_end::RunEnd;
+use aviary_sim::sensors::cloud_shape;
 
 use super::lockstep_wait::Lockstep;
 use super::ports::{Inputs, Outputs};
@@ -56,7 +57,6 @@ impl<'a> FrameLoop<'a> {
             waiter,
             inputs,
             progress: progress(sc, t, n),
-            pending: vec![None; n],
             timeout: Duration::from_secs_f64(sc.lockstep.timeout_s),
         };
         let command_source = command_sources(sc, t, n);
@@ -142,14 +142,14 @@ impl<'a> FrameLoop<'a> {
             v.capture(&self.sim.world, &mut self.points);
             self.timing.camera_ns += tc.elapsed().as_nanos();
             let pose = v.pose();
-            let camera = v.camera.params();
+            let (width, height, range_max) = cloud_shape(&v.sensors);
             let header = CloudHeader {
                 header: Header::new(v.index, frame, stamp, frame_id::SENSOR),
                 sensor_position: pose.translation.vector.into(),
                 sensor_attitude: quat_to_array(&pose.rotation),
-                width: camera.width,
-                height: camera.height,
-                range_max: camera.range_max,
+                width,
+                height,
+                range_max,
             };
             self.out.clouds[i].publish(header, &self.points)?;
         }
@@ -163,7 +163,7 @@ impl<'a> FrameLoop<'a> {
         let schedule = &self.sim.schedule;
         self.clocks.release(self.lockstep.progress.slowest_ack());
         let need_rec = self.clocks.recorder_need(frame, schedule.max_lag);
-        let control_frame = Schedule::due(schedule.control_period, frame);
+        let control_frame = self.lockstep.progress.lockstep_frame(schedule, frame);
         if control_frame || need_rec.is_some() {
             self.timing.wait_ns += self.lockstep.wait_for(
                 self.lockstep.timeout,
@@ -187,10 +187,10 @@ impl<'a> FrameLoop<'a> {
     fn apply_commands(&mut self, frame: u64, stamp: u64) -> Result<()> {
         for v in self.sim.vehicles.iter_mut() {
             let i = v.index as usize;
-            let Some(cmd) = self.lockstep.pending[i].take() else {
+            let Some(applied) = self.lockstep.inputs.apply_pending(i, v) else {
                 continue;
             };
-            if let Err(e) = v.apply_command(&cmd) {
+            if let Err(e) = applied {
                 let text = format!(
                     "rejected command of vehicle {} at frame {frame}: {e}",
                     v.index

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
 use aviary_interfaces::bus::{Publisher, WaitOutcome, Waiter};
-use aviary_interfaces::msgs::{event_kind, AttitudeThrust, Event, RUN_LEVEL};
+use aviary_interfaces::msgs::{event_kind, Event, RUN_LEVEL};
 use aviary_sim::frame_events::sim_event;
 use aviary_sim::lockstep::{Missing, Progress};
 
@@ -18,15 +18,13 @@ use super::ports::Inputs;
 #[error("{0}")]
 pub struct Fault(pub String);
 
-/// The sim's view of the other participants: what has arrived, and the commands not
-/// yet applied.
+/// The sim's view of the other participants: what has arrived (the commands not yet
+/// applied are kept by the input ports).
 pub struct Lockstep<'a> {
     /// Blocks on every input's listener.
     pub waiter: Waiter<'a>,
     pub inputs: &'a Inputs,
     pub progress: Progress,
-    /// Newest command received per vehicle since the last frame applied one.
-    pub pending: Vec<Option<AttitudeThrust>>,
     /// How late a participant may be (the scenario's `lockstep.timeout_s`).
     pub timeout: Duration,
 }
@@ -47,7 +45,7 @@ impl Lockstep<'_> {
         let t0 = Instant::now();
         let deadline = t0 + limit;
         loop {
-            self.inputs.drain(&mut self.progress, &mut self.pending)?;
+            self.inputs.drain(&mut self.progress)?;
             let Some(missing) = missing(&self.progress) else {
                 return Ok(t0.elapsed().as_nanos());
             };

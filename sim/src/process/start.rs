@@ -11,6 +11,7 @@ use aviary_interfaces::schedule::Schedule;
 use aviary_interfaces::topics::Topics;
 use aviary_sim::lockstep::{Progress, Who};
 use aviary_sim::scene::world_from_config;
+use aviary_sim::sensors::SensorFactory;
 use aviary_sim::vehicle::SimVehicle;
 use aviary_sim::world::World;
 
@@ -29,11 +30,9 @@ impl Sim {
     pub fn new(sc: &Scenario) -> Result<Sim> {
         let schedule = Schedule::new(sc);
         let world = world_from_config(&sc.world).context("building the world")?;
-        let vehicles = sc
-            .vehicles
-            .iter()
-            .enumerate()
-            .map(|(i, v)| SimVehicle::new(i as u32, v, sc.seed))
+        let mut factory = SensorFactory::default();
+        let vehicles = (0..sc.vehicles.len())
+            .map(|i| SimVehicle::new(i as u32, sc, &world, &mut factory))
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Sim {
             schedule,
@@ -58,9 +57,10 @@ pub fn wait_for_start(start: &Waiter<'_>) -> Result<bool> {
 /// Lockstep bookkeeping for `n` vehicles: outputs handed over to custom processes
 /// blame them when late.
 pub fn progress(sc: &Scenario, t: &Topics, n: usize) -> Progress {
-    let mut progress = Progress::new(n).with_participants(t.participants());
+    let setups: Vec<_> = (0..n).map(|v| sc.vehicle_setup(v)).collect();
+    let mut progress = Progress::for_setups(&setups).with_participants(t.participants());
     for out in progress.outputs.clone() {
-        for v in 0..n {
+        for v in (0..n).filter(|v| out.applies[*v]) {
             let topic = t.of_spec::<()>(out.spec, Some(v as u32), None);
             if let Some(p) = sc.granted(topic.relative()) {
                 progress.set_owner(out.spec.kind, v, Who::Process(p.name.clone()));
@@ -70,12 +70,19 @@ pub fn progress(sc: &Scenario, t: &Topics, n: usize) -> Progress {
     progress
 }
 
-/// Who publishes each of the `n` vehicles' commands (named in rejections).
+/// Who publishes each of the `n` vehicles' commands (named in rejections): a process
+/// granted its command row, else the row's role.
 pub fn command_sources(sc: &Scenario, t: &Topics, n: usize) -> Vec<String> {
-    (0..n)
+    (0..n as u32)
         .map(|v| {
-            sc.granted(t.command(v as u32).relative())
-                .map_or_else(|| Role::Control.name().to_string(), |p| p.name.clone())
+            let Some(spec) = t.command_spec(v) else {
+                return Role::Control.name().to_string();
+            };
+            let topic = t.of_spec::<()>(spec, Some(v), None);
+            sc.granted(topic.relative()).map_or_else(
+                || spec.role().unwrap_or(Role::Control).name().to_string(),
+                |p| p.name.clone(),
+            )
         })
         .collect()
 }

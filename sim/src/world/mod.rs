@@ -16,9 +16,11 @@
 mod abstract_sensor;
 mod depth_camera;
 mod depth_render;
+mod lidar;
 mod mesh;
 mod mesh_bvh;
 mod obstacle;
+mod planar_scanner;
 mod primitive;
 mod ray;
 mod surface_samples;
@@ -31,5 +33,7 @@ mod tests;
 
 pub use abstract_sensor::{AbstractSensor, AbstractSensorError, AbstractSensorParams, MAX_SAMPLES};
 pub use depth_camera::{DepthCamera, DepthCameraError, DepthCameraParams, MAX_RESOLUTION};
+pub use lidar::{Lidar, LidarError, LidarParams};
 pub use obstacle::{ObstacleError, ObstacleShape};
+pub use planar_scanner::{PlanarScanner, PlanarScannerError, PlanarScannerParams};
 pub use world::{Nearest, World, WorldError};

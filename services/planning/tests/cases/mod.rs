@@ -1,8 +1,10 @@
 mod ch4_avoidance_sign;
 mod ch4_five_ellipsoids;
 mod ch4_law;
+mod ch4_registry;
 mod ch4_rules;
 mod ch4_single_ellipsoid;
+mod ch4_strategy_loop;
 mod ch4_world;
 mod closed_loop;
 mod mode_switching;

@@ -1,6 +1,7 @@
 mod camera;
 mod clusters;
 mod direction;
+mod ellipsoid_perception;
 mod ellipsoids;
 mod fit;
 mod memory;

@@ -6,6 +6,7 @@ mod camera;
 mod camera_render;
 mod ellipsoids;
 mod queries;
+mod range_sensors;
 mod rays;
 mod validation;
 
