@@ -172,3 +172,53 @@ fn a_zero_controller_gain_is_refused() {
         Line::Of("C2 = [2.0, 0.0, 4.0]"),
     );
 }
+
+/// ch4: `d₀ ≥ C` (R1 at C could never precede the band around d₀).
+#[test]
+fn a_ch4_d0_at_c_is_refused() {
+    refused("ch4_d0_at_c.toml", "bad-ch4-d0", "C", Line::Of("C = 2.5"));
+}
+
+/// ch4: `ū ≤ 0` in the strategy.
+#[test]
+fn a_ch4_zero_turn_bound_is_refused() {
+    refused(
+        "ch4_zero_u_bar.toml",
+        "bad-ch4-ubar",
+        "u_bar",
+        Line::Of("u_bar = 0.0"),
+    );
+}
+
+/// ch4: an ellipsoid semi-axis ≤ 0.
+#[test]
+fn a_zero_ellipsoid_axis_is_refused() {
+    refused(
+        "ch4_zero_axis.toml",
+        "bad-ch4-axis",
+        "semi_axes",
+        Line::Of("semi_axes = [5.0, 0.0, 2.0]"),
+    );
+}
+
+/// ch4: the vehicle model's own `ū ≤ 0` (the sim's registry).
+#[test]
+fn a_bad_vehicle_model_parameter_is_refused() {
+    refused(
+        "ch4_model_u_bar.toml",
+        "bad-ch4-model",
+        "u_bar",
+        Line::Of("u_bar = -1.0"),
+    );
+}
+
+/// ch4: a strategy speed above the model's `V_max` (checked across crates).
+#[test]
+fn a_strategy_speed_above_the_model_limit_is_refused() {
+    refused(
+        "ch4_v_bar_above_model.toml",
+        "bad-ch4-vbar",
+        "V_bar",
+        Line::Of("V_bar = 1.0"),
+    );
+}

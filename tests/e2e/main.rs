@@ -9,6 +9,7 @@ mod support;
 
 mod attach;
 mod bad_scenarios;
+mod ch4_ellipsoids;
 mod ch5_cases;
 mod determinism;
 mod handover;

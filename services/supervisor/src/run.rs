@@ -37,10 +37,7 @@ pub const ROLES: [Role; 5] = [
 /// kinematic vehicles — commanded by planning, with no `[control]` — has no control
 /// process.
 pub fn group_roles(topics: &Topics) -> Vec<Role> {
-    ROLES
-        .into_iter()
-        .filter(|r| topics.publishes(*r))
-        .collect()
+    ROLES.into_iter().filter(|r| topics.publishes(*r)).collect()
 }
 
 /// Why a run stopped early.

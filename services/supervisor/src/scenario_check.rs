@@ -7,7 +7,8 @@
 
 use std::path::Path;
 
-use aviary_interfaces::scenario::{Scenario, ScenarioError};
+use aviary_interfaces::scenario::{check_section, FieldError, Key, Scenario, ScenarioError};
+use aviary_sim::models::{model_path, Nonholonomic3dConfig};
 
 /// Every crate-owned check of a parsed scenario; the first error names its field and
 /// line.
@@ -16,6 +17,37 @@ pub fn check(scenario: &Scenario) -> Result<(), ScenarioError> {
     aviary_sensing::pipelines::check(scenario)?;
     aviary_planning::strategies::check(scenario)?;
     aviary_control::controllers::check(scenario)?;
+    commands_fit_the_models(scenario)?;
+    Ok(())
+}
+
+/// Across crates: a kinematic strategy's `V̄` and `ū` within every vehicle model's
+/// limits (else the sim refuses every command the planner sends).
+fn commands_fit_the_models(sc: &Scenario) -> Result<(), ScenarioError> {
+    if sc.strategy.kind != aviary_planning::strategies::REACTIVE_CH4 {
+        return Ok(());
+    }
+    let p = aviary_planning::strategies::ch4_params(sc)?;
+    for v in 0..sc.vehicles.len() {
+        let m = check_section::<Nonholonomic3dConfig>(sc, &model_path(v), |m| m.check())?;
+        for (field, value, limit, name) in [
+            ("V_bar", p.v_bar, m.v_max, "v_max"),
+            ("u_bar", p.u_bar, m.u_bar, "u_bar"),
+        ] {
+            if value > limit {
+                return Err(sc.section_error(
+                    &[Key::Name("strategy")],
+                    FieldError::new(
+                        field,
+                        format!(
+                            "{value} exceeds vehicles[{v}].model.{name} = {limit}: the sim \
+                             would refuse every command"
+                        ),
+                    ),
+                ));
+            }
+        }
+    }
     Ok(())
 }
 
@@ -57,6 +89,9 @@ mod tests {
         }
         aviary_sensing::pipelines::build(s).map_err(|e| e.to_string())?;
         aviary_planning::strategies::check_node(s).map_err(|e| e.to_string())?;
+        // Each role accepts a V̄ above the model's V_max on its own; the sim then
+        // refuses every command the planner sends (a fault after spawn).
+        commands_fit_the_models(s).map_err(|e| e.to_string())?;
         if s.control.is_some() {
             aviary_control::ControlNode::new(s).map_err(|e| e.to_string())?;
         }
