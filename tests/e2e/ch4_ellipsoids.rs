@@ -221,3 +221,23 @@ fn ch4_random_tangents_reach_g_on_different_paths() {
         "the random T_i gave too few distinct paths: {lowest:?}"
     );
 }
+
+/// The single-ellipsoid case with the depth camera on the `nonholonomic3d` vehicle:
+/// sensing-based T_i from real clouds (partial views of the obstacle).
+#[test]
+fn ch4_single_ellipsoid_with_the_camera_reaches_g_keeping_d0() {
+    let f = fly(
+        &shipped_scenario("ch4_single_ellipsoid_camera.toml"),
+        "ch4-cam",
+        [5.0, -6.0, 1.0],
+    );
+    // One obstacle, one id while avoiding it.
+    let mut ids: Vec<u32> = f
+        .avoidance
+        .iter()
+        .filter(|a| a.mode == MODE_OBSTACLE_AVOIDANCE)
+        .map(|a| a.obstacle_id)
+        .collect();
+    ids.dedup();
+    assert_eq!(ids, [0], "the camera's partial views kept one obstacle id");
+}

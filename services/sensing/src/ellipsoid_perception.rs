@@ -8,25 +8,37 @@
 //! 1. **Cluster** the finite points into obstacles ([`cluster_points`]; obstacles
 //!    closer than `link_distance` merge, the thesis's "bounding object" that keeps
 //!    Assumption `assmp:2`).
-//! 2. **Fit** one ellipsoid `E` (eq. `equ:ch4:ellipsoid`) per cluster of at least
-//!    [`MIN_FIT_POINTS`] points ([`fit_ellipsoid`]; remark `rem:Ti`: "a bounding shape
-//!    for the obstacles based on distance measurements … such as an ellipsoid"). A
-//!    cluster whose fit fails (degenerate points) is not an observation this frame.
-//! 3. **Associate** each fit with a tracked obstacle, so ids are stable across frames:
-//!    a fit and a track are candidates when their centres are at most
-//!    [`EllipsoidPerceptionParams::match_distance`] apart, or when at least
-//!    [`EllipsoidPerceptionParams::match_overlap`] of the fit's points (≤ 256 evenly
-//!    strided ones) lie inside the tracked ellipsoid with every semi-axis grown by
-//!    `match_distance`. Candidates are paired greedily, largest overlap first, then
-//!    nearest centres, then lowest fit index and track id; each fit and each track is
-//!    used once. A paired track takes the new fit (a re-fit *replaces* the ellipsoid,
-//!    no averaging: a partial view from a new position is better than an old one), its
-//!    point count and `last_seen = stamp`; an unpaired fit becomes a new track with the
-//!    next id. An unpaired track whose centre lies inside one of this frame's fits has
-//!    been absorbed (two obstacles now seen as one cluster) and is dropped.
+//! 2. **Associate** each cluster with the tracked obstacles, so ids are stable across
+//!    frames: a cluster is linked to a track when at least
+//!    [`EllipsoidPerceptionParams::match_overlap`] of its points (≤ 256 evenly strided
+//!    ones) lie near the track, i.e. inside its ellipsoid with every semi-axis grown by
+//!    [`EllipsoidPerceptionParams::match_distance`], *or* next to its remembered points
+//!    (a remembered point in the same or a neighbouring cell of edge `match_distance`,
+//!    so within ≈ 1–3.5 × `match_distance`). The links make groups (connected
+//!    components of clusters and tracks): each group with a cluster becomes one track,
+//!    which keeps the group's lowest id (the longest-known obstacle; the others merge
+//!    into it, memories united), or gets the next id when the group has no track.
+//! 3. **Accumulate and fit.** Each track keeps a world-frame point memory of its
+//!    obstacle: one point (the latest) per voxel of edge
+//!    [`EllipsoidPerceptionParams::voxel_size`], at most
+//!    [`EllipsoidPerceptionParams::max_track_points`] (the oldest go first). A group's
+//!    cluster points enter the memory and the track is re-fitted ([`fit_ellipsoid`];
+//!    remark `rem:Ti`: "a bounding shape for the obstacles based on distance
+//!    measurements … such as an ellipsoid") to *all* of it (at most
+//!    [`EllipsoidPerceptionParams::max_fit_points`], evenly strided): a camera sees only
+//!    a patch of a large obstacle, and the patch moves as the vehicle flies round it; a
+//!    fit of one frame's patch is a sliver (an MVEE a few cm thick) whose centre jumps,
+//!    the fit of every patch seen so far converges to the obstacle. A track whose re-fit
+//!    fails (degenerate points) keeps its previous ellipsoid; a new group whose fit
+//!    fails is not an observation this frame. Observed tracks take `points` = their
+//!    memory size and `last_seen = stamp`. An unobserved track whose centre lies inside
+//!    a track fitted this frame has been absorbed (two obstacles now seen as one) and
+//!    is dropped.
 //! 4. **Forget** tracks with `stamp − last_seen > memory_s`. Only time forgets: the
 //!    field of view is unknown here (only points are given), so an obstacle in view but
-//!    no longer hit is kept for `memory_s` too (a static world is assumed).
+//!    no longer hit is kept for `memory_s` too (a static world is assumed). A track's
+//!    point memory lives and goes with it; within a living track points are only
+//!    replaced by newer ones in their voxel, or dropped beyond `max_track_points`.
 //! 5. **Nearest**: the track with the smallest `d_i`, the Euclidean distance from the
 //!    vehicle position to the fitted surface ([`Ellipsoid::project`], clamped to ≥ 0:
 //!    a position inside a fit is at `d_i = 0`); ties go to the lower id.
@@ -69,6 +81,8 @@
 //! one had not happened. No output field is ever NaN.
 //!
 //! This module never reads ground truth: obstacles exist only through the points.
+
+use std::collections::{BTreeMap, HashMap};
 
 use aviary_interfaces::geometry::Ellipsoid;
 use aviary_interfaces::math::Vec3;
@@ -117,18 +131,30 @@ pub struct EllipsoidPerceptionParams {
     /// finite ≥ 0. Default 8 s, the chapter-5 point memory's horizon (half-way round a
     /// 0.5 m obstacle at d₀ = 0.5 m and 0.5 m/s takes ≈ 6 s).
     pub memory_s: f64,
-    /// A fit whose centre is at most this far from a tracked centre is the same
-    /// obstacle; also the growth of the tracked semi-axes in the overlap test [m],
-    /// finite > 0. Default 0.5 m: the centre of a partial-view fit moves by
-    /// ≈ 0.2–0.3 m as the view changes (`ellipsoid_fit` tests), obstacles are meant to
-    /// be several metres apart (Assumption `assmp:2`).
+    /// A cluster point is near a track when it lies inside the track's ellipsoid with
+    /// every semi-axis grown by this, or in a cell of this edge at or next to one
+    /// holding a remembered point of the track [m], finite > 0 (module doc, step 2).
+    /// Default 0.5 m: a partial-view fit errs by ≈ 0.2–0.3 m (`ellipsoid_fit` tests),
+    /// obstacles are meant to be several metres apart (Assumption `assmp:2`).
     pub match_distance: f64,
-    /// A fit with at least this fraction of its points inside a tracked ellipsoid
-    /// (semi-axes grown by `match_distance`) is the same obstacle [-], in (0, 1].
-    /// Default 0.5.
+    /// A cluster with at least this fraction of its points near a track is the same
+    /// obstacle [-], in (0, 1]. Default 0.5.
     pub match_overlap: f64,
     /// The `ḋ` estimator. Default [`DistanceRateParams::default`].
     pub rate: DistanceRateParams,
+    /// Edge of the voxels of a track's world-frame point memory [m], finite in
+    /// [0.005, 10]; one point (the latest) is kept per voxel. Default 0.05 m, the
+    /// chapter-5 memory's voxel (a 160-px, 87° frame samples a surface every 0.9 cm
+    /// at 1 m and 7.6 cm at 8 m).
+    pub voxel_size: f64,
+    /// Most remembered points (voxels) per track [-], ≥ [`MIN_FIT_POINTS`]; beyond it
+    /// the oldest are forgotten. Default 100 000 (≈ 250 m² of surface at 5 cm, all of
+    /// the thesis's 10 × 14 × 4 m obstacle; ≈ 10 MB).
+    pub max_track_points: usize,
+    /// Most remembered points a track's fit uses [-], ≥ [`MIN_FIT_POINTS`]: more are
+    /// strided evenly (in voxel order). Default 4096 (the fit is linear in the points;
+    /// 4096 well-spread points fix nine parameters far beyond the noise).
+    pub max_fit_points: usize,
 }
 
 impl Default for EllipsoidPerceptionParams {
@@ -142,6 +168,9 @@ impl Default for EllipsoidPerceptionParams {
             match_distance: 0.5,
             match_overlap: 0.5,
             rate: DistanceRateParams::default(),
+            voxel_size: 0.05,
+            max_track_points: 100_000,
+            max_fit_points: 4096,
         }
     }
 }
@@ -208,6 +237,24 @@ impl EllipsoidPerceptionParams {
             self.match_overlap > 0.0 && self.match_overlap <= 1.0,
             "in (0, 1]",
         )?;
+        check(
+            "voxel_size",
+            self.voxel_size,
+            (0.005..=10.0).contains(&self.voxel_size),
+            "in [0.005, 10]",
+        )?;
+        check(
+            "max_track_points",
+            self.max_track_points as f64,
+            self.max_track_points >= MIN_FIT_POINTS,
+            "at least MIN_FIT_POINTS (9)",
+        )?;
+        check(
+            "max_fit_points",
+            self.max_fit_points as f64,
+            self.max_fit_points >= MIN_FIT_POINTS,
+            "at least MIN_FIT_POINTS (9)",
+        )?;
         let r = &self.rate;
         check(
             "rate.time_constant",
@@ -226,14 +273,15 @@ impl EllipsoidPerceptionParams {
     }
 }
 
-/// One obstacle as currently known: its latest fitted ellipsoid.
+/// One obstacle as currently known: the ellipsoid fitted to its remembered points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackedEllipsoid {
     /// Stable id [-], assigned in order of first observation (from 0).
     pub id: u32,
-    /// The latest fitted ellipsoid `E` (eq. `equ:ch4:ellipsoid`), world ENU [m].
+    /// The ellipsoid `E` (eq. `equ:ch4:ellipsoid`) fitted to every point of the
+    /// obstacle seen so far, world ENU [m].
     pub ellipsoid: Ellipsoid,
-    /// Points of the cluster it was fitted to [-].
+    /// Remembered points (occupied voxels) of the obstacle [-].
     pub points: usize,
     /// Stamp of the last frame that observed it [s].
     pub last_seen: f64,
@@ -277,14 +325,121 @@ struct Track {
     obstacle: TrackedEllipsoid,
     /// The kept random `T_i` (Random mode), world unit vector.
     random_tangent: Option<Vec3>,
+    /// Every point of the obstacle seen so far (module doc, step 3).
+    memory: PointMemory,
 }
 
-/// One fitted cluster of the current frame.
-struct Fit {
-    ellipsoid: Ellipsoid,
-    points: usize,
+/// The voxel of edge `size` holding `p`. `as` saturates: far-out coordinates merge into
+/// edge voxels, never panic.
+fn voxel_of(p: &Vec3, size: f64) -> [i64; 3] {
+    [0, 1, 2].map(|i| (p[i] / size).floor() as i64)
+}
+
+/// A track's world-frame point memory: one point (the latest) per voxel of edge
+/// `voxel_size`, with its stamp, and how many voxels each coarse cell of edge
+/// `match_distance` holds (a voxel counts in the cell of its centre), for the
+/// association test. A `BTreeMap` keeps the fit's point order, hence the fit,
+/// reproducible.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct PointMemory {
+    voxels: BTreeMap<[i64; 3], (Vec3, f64)>,
+    coarse: HashMap<[i64; 3], u32>,
+}
+
+impl PointMemory {
+    fn coarse_of(key: &[i64; 3], voxel: f64, coarse: f64) -> [i64; 3] {
+        let centre = Vec3::from_fn(|i, _| (key[i] as f64 + 0.5) * voxel);
+        voxel_of(&centre, coarse)
+    }
+
+    fn insert(&mut self, p: Vec3, stamp: f64, voxel: f64, coarse: f64) {
+        let key = voxel_of(&p, voxel);
+        if self.voxels.insert(key, (p, stamp)).is_none() {
+            *self
+                .coarse
+                .entry(Self::coarse_of(&key, voxel, coarse))
+                .or_insert(0) += 1;
+        }
+    }
+
+    /// Is a coarse cell at or next to `p`'s occupied? (Some remembered point within
+    /// ≈ 1–3.5 coarse edges of `p`.)
+    fn near(&self, p: &Vec3, coarse: f64) -> bool {
+        let c = voxel_of(p, coarse);
+        (-1..=1).any(|i| {
+            (-1..=1).any(|j| {
+                (-1..=1).any(|k| {
+                    self.coarse.contains_key(&[
+                        c[0].saturating_add(i),
+                        c[1].saturating_add(j),
+                        c[2].saturating_add(k),
+                    ])
+                })
+            })
+        })
+    }
+
+    fn rebuild_coarse(&mut self, voxel: f64, coarse: f64) {
+        self.coarse.clear();
+        for key in self.voxels.keys() {
+            *self
+                .coarse
+                .entry(Self::coarse_of(key, voxel, coarse))
+                .or_insert(0) += 1;
+        }
+    }
+
+    /// Takes `other`'s voxels (the newer point where both hold one).
+    fn merge(&mut self, other: PointMemory, voxel: f64, coarse: f64) {
+        for (key, v) in other.voxels {
+            match self.voxels.get(&key) {
+                Some(mine) if mine.1 >= v.1 => {}
+                _ => {
+                    self.voxels.insert(key, v);
+                }
+            }
+        }
+        self.rebuild_coarse(voxel, coarse);
+    }
+
+    /// Forgets the oldest voxels beyond `max` (ties: the later in voxel order go).
+    fn cap(&mut self, max: usize, voxel: f64, coarse: f64) {
+        if self.voxels.len() <= max {
+            return;
+        }
+        let mut by_age: Vec<([i64; 3], f64)> = self.voxels.iter().map(|(k, v)| (*k, v.1)).collect();
+        by_age.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        for (key, _) in &by_age[max..] {
+            self.voxels.remove(key);
+        }
+        self.rebuild_coarse(voxel, coarse);
+    }
+
+    /// At most `max` of the points, evenly strided in voxel order.
+    fn fit_points(&self, max: usize) -> Vec<Vec3> {
+        let stride = self.voxels.len().div_ceil(max.max(1)).max(1);
+        self.voxels.values().step_by(stride).map(|v| v.0).collect()
+    }
+
+    fn len(&self) -> usize {
+        self.voxels.len()
+    }
+}
+
+/// One cluster of the current frame.
+struct Observation {
+    points: Vec<Vec3>,
     /// ≤ [`OVERLAP_SAMPLES`] of its points.
     sample: Vec<Vec3>,
+}
+
+/// Union–find root of `i` (path halving).
+fn root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
 }
 
 /// The ch. 4 perception state (tracks, ids, rng, `ḋ` estimator) and its step; see the
@@ -377,8 +532,8 @@ impl EllipsoidPerception {
         };
         let points: Vec<Vec3> = points.iter().copied().filter(finite).collect();
 
-        let fits = self.fit_clusters(&points);
-        self.associate(&fits, stamp);
+        let observations = self.observe(&points);
+        self.associate(observations, stamp);
         let memory = self.params.memory_s;
         self.tracks
             // Stamps are finite here: `<=` is the negation of `>`.
@@ -393,94 +548,149 @@ impl EllipsoidPerception {
         }
     }
 
-    /// Steps 1–2: one ellipsoid per cluster with enough points.
-    fn fit_clusters(&self, points: &[Vec3]) -> Vec<Fit> {
+    /// Step 1: the clusters with enough points to fit.
+    fn observe(&self, points: &[Vec3]) -> Vec<Observation> {
         // Errors only for invalid params, which `new` excluded.
         let clusters = cluster_points(points, &self.params.cluster).unwrap_or_default();
         clusters
             .iter()
             .filter(|c| c.len() >= MIN_FIT_POINTS)
-            .filter_map(|c| {
+            .map(|c| {
                 let pts = c.gather(points);
-                let fit = fit_ellipsoid(&pts, &self.params.fit).ok()?;
-                let e = fit.ellipsoid;
-                // Re-check: nothing non-finite may enter the tracks.
-                let e = Ellipsoid::new(e.center, e.semi_axes, e.rotation).ok()?;
                 let stride = pts.len().div_ceil(OVERLAP_SAMPLES).max(1);
-                Some(Fit {
-                    ellipsoid: e,
-                    points: pts.len(),
-                    sample: pts.iter().step_by(stride).copied().collect(),
-                })
+                let sample = pts.iter().step_by(stride).copied().collect();
+                Observation {
+                    points: pts,
+                    sample,
+                }
             })
             .collect()
     }
 
-    /// Step 3: pair fits with tracks, update, create, drop absorbed tracks.
-    fn associate(&mut self, fits: &[Fit], stamp: f64) {
+    /// The fit of a track's memory (step 2); `None` when it fails.
+    fn fit_memory(&self, memory: &PointMemory) -> Option<Ellipsoid> {
+        let pts = memory.fit_points(self.params.max_fit_points);
+        let e = fit_ellipsoid(&pts, &self.params.fit).ok()?.ellipsoid;
+        // Re-check: nothing non-finite may enter the tracks.
+        Ellipsoid::new(e.center, e.semi_axes, e.rotation).ok()
+    }
+
+    /// Steps 2–3: link clusters to tracks, merge each connected group into one track
+    /// (its lowest id), accumulate, re-fit, create, drop absorbed tracks.
+    fn associate(&mut self, observations: Vec<Observation>, stamp: f64) {
         let grow = self.params.match_distance;
-        let mut candidates: Vec<(usize, usize, f64, f64)> = Vec::new();
-        for (i, fit) in fits.iter().enumerate() {
+        let voxel = self.params.voxel_size;
+        let (nc, nt) = (observations.len(), self.tracks.len());
+        // Nodes: clusters 0..nc, tracks nc..nc + nt.
+        let mut parent: Vec<usize> = (0..nc + nt).collect();
+        for (i, obs) in observations.iter().enumerate() {
             for (j, track) in self.tracks.iter().enumerate() {
                 let e = &track.obstacle.ellipsoid;
-                let centres = (fit.ellipsoid.center - e.center).norm();
-                let inside = fit
+                let near = obs
                     .sample
                     .iter()
-                    .filter(|p| inside_grown(e, p, grow))
+                    .filter(|p| inside_grown(e, p, grow) || track.memory.near(p, grow))
                     .count();
-                let overlap = inside as f64 / fit.sample.len().max(1) as f64;
-                if centres <= grow || overlap >= self.params.match_overlap {
-                    candidates.push((i, j, overlap, centres));
+                let overlap = near as f64 / obs.sample.len().max(1) as f64;
+                if overlap >= self.params.match_overlap {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, nc + j));
+                    parent[a.max(b)] = a.min(b);
                 }
             }
         }
-        candidates.sort_by(|x, y| {
-            y.2.total_cmp(&x.2)
-                .then(x.3.total_cmp(&y.3))
-                .then(x.0.cmp(&y.0))
-                .then(x.1.cmp(&y.1))
-        });
-        let mut fit_track: Vec<Option<usize>> = vec![None; fits.len()];
-        let mut track_used = vec![false; self.tracks.len()];
-        for (i, j, _, _) in candidates {
-            if fit_track[i].is_none() && !track_used[j] {
-                fit_track[i] = Some(j);
-                track_used[j] = true;
+        let roots: Vec<usize> = (0..nc + nt).map(|n| root(&mut parent, n)).collect();
+
+        let mut old: Vec<Option<Track>> = std::mem::take(&mut self.tracks)
+            .into_iter()
+            .map(Some)
+            .collect();
+        let mut observations: Vec<Option<Observation>> =
+            observations.into_iter().map(Some).collect();
+        // Groups by root, in order of their first member.
+        let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
+        for (n, r) in roots.iter().enumerate() {
+            match groups.iter_mut().find(|g| g.0 == *r) {
+                Some(g) => g.1.push(n),
+                None => groups.push((*r, vec![n])),
             }
         }
-        for (fit, j) in fits.iter().zip(&fit_track) {
-            if let Some(j) = *j {
-                let o = &mut self.tracks[j].obstacle;
-                o.ellipsoid = fit.ellipsoid;
-                o.points = fit.points;
-                o.last_seen = stamp;
+        let mut updated: Vec<Track> = Vec::new();
+        let mut unobserved: Vec<Track> = Vec::new();
+        let mut created: Vec<Track> = Vec::new();
+        for (_, members) in groups {
+            let clusters: Vec<Observation> = members
+                .iter()
+                .filter(|&&n| n < nc)
+                .filter_map(|&n| observations[n].take())
+                .collect();
+            let mut tracks: Vec<Track> = members
+                .iter()
+                .filter(|&&n| n >= nc)
+                .filter_map(|&n| old[n - nc].take())
+                .collect();
+            if clusters.is_empty() {
+                unobserved.extend(tracks);
+                continue;
             }
-        }
-        // Absorbed: unpaired, centre inside one of this frame's fits.
-        let mut k = 0;
-        self.tracks.retain(|t| {
-            let keep = track_used[k]
-                || !fits
-                    .iter()
-                    .any(|f| f.ellipsoid.contains(&t.obstacle.ellipsoid.center));
-            k += 1;
-            keep
-        });
-        for (fit, j) in fits.iter().zip(&fit_track) {
-            if j.is_none() {
-                self.tracks.push(Track {
+            // Tracks ascend by id: the first keeps its id, the others merge into it.
+            let mut track = if tracks.is_empty() {
+                None
+            } else {
+                Some(tracks.remove(0))
+            };
+            let mut memory = track
+                .as_mut()
+                .map(|t| std::mem::take(&mut t.memory))
+                .unwrap_or_default();
+            for t in tracks {
+                memory.merge(t.memory, voxel, grow);
+            }
+            for obs in &clusters {
+                for p in &obs.points {
+                    memory.insert(*p, stamp, voxel, grow);
+                }
+            }
+            memory.cap(self.params.max_track_points, voxel, grow);
+            let fit = self.fit_memory(&memory);
+            match (track, fit) {
+                (Some(mut t), fit) => {
+                    if let Some(e) = fit {
+                        t.obstacle.ellipsoid = e;
+                    }
+                    t.obstacle.points = memory.len();
+                    t.obstacle.last_seen = stamp;
+                    t.memory = memory;
+                    updated.push(t);
+                }
+                (None, Some(e)) => created.push(Track {
                     obstacle: TrackedEllipsoid {
-                        id: self.next_id,
-                        ellipsoid: fit.ellipsoid,
-                        points: fit.points,
+                        id: 0, // assigned below, in cluster order
+                        ellipsoid: e,
+                        points: memory.len(),
                         last_seen: stamp,
                     },
                     random_tangent: None,
-                });
-                self.next_id = self.next_id.wrapping_add(1);
+                    memory,
+                }),
+                // A new obstacle whose points fit no ellipsoid: not an observation.
+                (None, None) => {}
             }
         }
+        // Absorbed: unobserved, centre inside a track re-fitted this frame.
+        unobserved.retain(|t| {
+            !updated
+                .iter()
+                .chain(&created)
+                .any(|u| u.obstacle.ellipsoid.contains(&t.obstacle.ellipsoid.center))
+        });
+        let mut tracks: Vec<Track> = updated.into_iter().chain(unobserved).collect();
+        tracks.sort_by_key(|t| t.obstacle.id);
+        for mut t in created {
+            t.obstacle.id = self.next_id;
+            self.next_id = self.next_id.wrapping_add(1);
+            tracks.push(t);
+        }
+        self.tracks = tracks;
     }
 
     /// Steps 5–8 for the nearest track.
@@ -577,6 +787,33 @@ mod tests {
             assert!((t.norm() - 1.0).abs() < 1e-12, "{t}");
             assert!(t.dot(&n).abs() < 1e-12, "{t}");
         }
+    }
+
+    #[test]
+    fn point_memory_keeps_one_point_per_voxel_caps_oldest_and_tests_nearness() {
+        let mut m = PointMemory::default();
+        m.insert(Vec3::new(0.01, 0.01, 0.01), 0.0, 0.05, 0.5);
+        m.insert(Vec3::new(0.02, 0.02, 0.02), 1.0, 0.05, 0.5);
+        assert_eq!(m.len(), 1, "same voxel: the latest point");
+        assert_eq!(m.fit_points(10), vec![Vec3::new(0.02, 0.02, 0.02)]);
+        m.insert(Vec3::new(3.0, 0.0, 0.0), 2.0, 0.05, 0.5);
+        assert!(m.near(&Vec3::new(0.6, 0.0, 0.0), 0.5), "neighbouring cell");
+        assert!(!m.near(&Vec3::new(1.6, 0.0, 0.0), 0.5));
+        m.cap(1, 0.05, 0.5);
+        assert_eq!(
+            m.fit_points(10),
+            vec![Vec3::new(3.0, 0.0, 0.0)],
+            "newest kept"
+        );
+        assert!(
+            !m.near(&Vec3::new(0.0, 0.0, 0.0), 0.5),
+            "coarse cells rebuilt"
+        );
+        let mut other = PointMemory::default();
+        other.insert(Vec3::new(-1.0, 0.0, 0.0), 3.0, 0.05, 0.5);
+        m.merge(other, 0.05, 0.5);
+        assert_eq!(m.len(), 2);
+        assert!(m.near(&Vec3::new(-1.2, 0.0, 0.0), 0.5));
     }
 
     #[test]

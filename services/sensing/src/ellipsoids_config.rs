@@ -74,14 +74,13 @@ pub struct EllipsoidsConfig {
     /// [0, 3600]. Default 8 s: the chapter-5 point memory's horizon (the camera loses an
     /// obstacle while the vehicle flies round it).
     pub memory_s: f64,
-    /// A fit whose centre is at most this far from a tracked centre is the same
-    /// obstacle (same id); also the margin of the overlap test [m], in (0, 100].
-    /// Default 0.5 m: a partial-view fit's centre moves by ≈ 0.2–0.3 m as the view
-    /// changes, while Assumption `assmp:2` keeps obstacles metres apart.
+    /// A cluster point is near a track when inside its ellipsoid grown by this, or
+    /// within ≈ 1–3.5 × this of one of the track's remembered points [m], in (0, 100].
+    /// Default 0.5 m: a partial-view fit errs by ≈ 0.2–0.3 m, while Assumption
+    /// `assmp:2` keeps obstacles metres apart.
     pub match_distance: f64,
-    /// A fit with at least this fraction of its points inside a tracked ellipsoid
-    /// (semi-axes grown by `match_distance`) is the same obstacle [-], in (0, 1].
-    /// Default 0.5.
+    /// A cluster with at least this fraction of its points near a track is the same
+    /// obstacle (same id) [-], in (0, 1]. Default 0.5.
     pub match_overlap: f64,
     /// Points at most this far apart belong to one obstacle [m], in (0, 10]; obstacles
     /// closer than this merge into one bounding ellipsoid (the thesis's "bounding
@@ -119,6 +118,16 @@ pub struct EllipsoidsConfig {
     /// Largest plausible `|ḋ_i|` [m/s], in (0, 1000]; a larger raw difference (the
     /// nearest surface jumped) restarts from the kinematic rate. Default 5 m/s.
     pub rate_max: f64,
+    /// Voxel edge of each track's world-frame point memory [m], in [0.005, 10]; a track
+    /// is fitted to all of its obstacle's points seen so far, one per voxel. Default
+    /// 0.05 m (the chapter-5 memory's voxel).
+    pub voxel_size: f64,
+    /// Most remembered points per track [-], in [9, 1000000]; the oldest go first.
+    /// Default 100 000 (≈ 250 m² of surface at 5 cm).
+    pub max_track_points: usize,
+    /// Most remembered points one fit uses (evenly strided) [-], in [9, 1000000].
+    /// Default 4096.
+    pub max_fit_points: usize,
 }
 
 impl Default for EllipsoidsConfig {
@@ -144,6 +153,9 @@ impl Default for EllipsoidsConfig {
             rate_time_constant_s: p.rate.time_constant,
             rate_max_gap_s: p.rate.max_gap,
             rate_max: p.rate.max_rate,
+            voxel_size: p.voxel_size,
+            max_track_points: p.max_track_points,
+            max_fit_points: p.max_fit_points,
         }
     }
 }
@@ -240,6 +252,23 @@ impl EllipsoidsConfig {
             self.rate_max > 0.0 && self.rate_max <= 1000.0,
             "in (0, 1000] m/s",
         )?;
+        bound(
+            "voxel_size",
+            self.voxel_size,
+            (0.005..=10.0).contains(&self.voxel_size),
+            "in [0.005, 10] m",
+        )?;
+        for (field, n) in [
+            ("max_track_points", self.max_track_points),
+            ("max_fit_points", self.max_fit_points),
+        ] {
+            if !(MIN_FIT_POINTS..=MAX_CLUSTER_POINTS).contains(&n) {
+                return Err(FieldError::new(
+                    field,
+                    format!("{n}: must be in [{MIN_FIT_POINTS}, {MAX_CLUSTER_POINTS}]"),
+                ));
+            }
+        }
         // The library's own validation, as a backstop (the ranges above imply it).
         self.to_params(0)
             .validate()
@@ -269,6 +298,9 @@ impl EllipsoidsConfig {
                 max_gap: self.rate_max_gap_s,
                 max_rate: self.rate_max,
             },
+            voxel_size: self.voxel_size,
+            max_track_points: self.max_track_points,
+            max_fit_points: self.max_fit_points,
         }
     }
 }

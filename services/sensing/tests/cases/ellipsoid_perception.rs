@@ -178,7 +178,8 @@ fn approaching_an_ellipsoid_fits_it_tracks_it_and_gives_d_and_a_tangent() {
         assert_eq!(o.nearest, 0, "frame {k}: the id stays 0");
         assert_eq!(o.ellipsoids[0].id, 0);
         assert_eq!(o.cloud_points, 800);
-        assert!(o.ellipsoids[0].points > 700, "{:?}", o.ellipsoids[0]);
+        // Remembered points, one per 5 cm voxel: 800 random points share some.
+        assert!(o.ellipsoids[0].points > 500, "{:?}", o.ellipsoids[0]);
 
         let fit = ellipsoid_of(&o.ellipsoids[0]);
         assert!((fit.center - e.center).norm() < 0.03, "frame {k}: {fit:?}");
@@ -694,4 +695,96 @@ fn a_camera_the_chapter5_pipeline_cannot_use_is_named() {
     )
     .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(pipelines::check(&s), Ok(()));
+}
+
+/// World points of `e` seen by an 87° × 58° pinhole camera with `w × h` rays at
+/// `camera` looking along the unit `forward` (up as near world z as possible), range
+/// 8 m, noise-free: the patch of the surface in the field of view.
+fn camera_patch(e: &Ellipsoid, camera: &Vec3, forward: &Vec3, w: usize, h: usize) -> Vec<Vec3> {
+    let left = Vec3::z()
+        .cross(forward)
+        .try_normalize(1e-6)
+        .unwrap_or_else(Vec3::y);
+    let up = forward.cross(&left);
+    let (th, tv) = (43.5f64.to_radians().tan(), 29f64.to_radians().tan());
+    let mut out = Vec::new();
+    for j in 0..h {
+        for i in 0..w {
+            let u = th * (2.0 * (i as f64 + 0.5) / w as f64 - 1.0);
+            let v = tv * (2.0 * (j as f64 + 0.5) / h as f64 - 1.0);
+            let dir = (forward + left * u + up * v).normalize();
+            if let Some((t0, _)) = e.ray_interval(camera, &dir) {
+                if t0 > 0.0 && t0 <= 8.0 {
+                    out.push(camera + dir * t0);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The thesis's single chapter-4 obstacle (centre [5, 3, −3], semi-axes 5, 7, 2) flown
+/// round at ≈ 1 m (d₀) in its symmetry plane x = 5, the camera along the direction of
+/// motion: every frame sees a different small patch (or nothing, where the surface
+/// curves away), no frame the whole obstacle. The obstacle must keep one id, and `d_i`
+/// must converge to the true clearance and stay there, also while nothing is in view
+/// (before accumulation, each patch's fit replaced the track: slivers 3 cm thick far
+/// from the vehicle, `d_i` off by metres, a new id whenever the obstacle came back, the
+/// track lost over the blind stretches).
+#[test]
+fn partial_views_of_a_large_ellipsoid_keep_one_id_and_converge_d() {
+    use aviary_sensing::{EllipsoidPerception, EllipsoidPerceptionParams};
+    let e = Ellipsoid::axis_aligned(Vec3::new(5.0, 3.0, -3.0), Vec3::new(5.0, 7.0, 2.0))
+        .expect("valid");
+    let mut perception = EllipsoidPerception::new(EllipsoidPerceptionParams::default()).unwrap();
+    // The offset curve of the cross-section ellipse (y − 3)²/49 + (z + 3)²/4 = 1 at 1 m,
+    // from the far +y end over the top, round the −y end and underneath (θ = 10°…330°).
+    let at = |theta: f64| {
+        let s = Vec3::new(5.0, 3.0 + 7.0 * theta.cos(), -3.0 + 2.0 * theta.sin());
+        let n = Vec3::new(0.0, theta.cos() / 7.0, theta.sin() / 2.0).normalize();
+        s + n
+    };
+    let (mut theta, mut stamp) = (10f64.to_radians(), 0.0);
+    let mut id = None;
+    let mut worst_late = 0.0f64;
+    let mut k = 0usize;
+    let mut observed = 0usize;
+    let mut empty_frames = 0;
+    while theta < 330f64.to_radians() {
+        let p = at(theta);
+        let forward = (at(theta + 1e-4) - p).normalize();
+        let points = camera_patch(&e, &p, &forward, 80, 60);
+        if points.is_empty() {
+            empty_frames += 1;
+        }
+        let out = perception.perceive(&points, p, forward, stamp);
+        let truth = e.signed_distance(&p);
+        if let Some(n) = out.nearest {
+            assert_eq!(*id.get_or_insert(n.id), n.id, "frame {k}: id changed");
+            assert_eq!(out.obstacles.len(), 1, "frame {k}: {:?}", out.obstacles);
+            observed += 1;
+            // The first sighting is a far strip ahead (looking along the surface): its
+            // fit cannot know the unseen surface below the vehicle.
+            if observed > 5 {
+                worst_late = worst_late.max((n.distance - truth).abs());
+            }
+        } else {
+            assert!(id.is_none(), "frame {k}: the obstacle was forgotten");
+        }
+        // ≈ 3 cm of arc per 1/30 s frame at 1 m/s.
+        let step = 0.033 / (at(theta + 1e-4) - p).norm() * 1e-4;
+        theta += step;
+        stamp += 1.0 / 30.0;
+        k += 1;
+    }
+    assert!(k > 500, "{k} frames");
+    assert!(
+        empty_frames > 0,
+        "some frames see nothing: the memory must carry d"
+    );
+    assert!(
+        worst_late < 0.1,
+        "5 frames after the first sighting d_i stays within 0.1 m of the truth: worst \
+         {worst_late:.3}"
+    );
 }
