@@ -53,7 +53,7 @@ fn world() -> World {
 fn poses(world: &World) -> Vec<(&'static str, Pose)> {
     let middle = Vec3::new(5.0, 20.0, 9.0);
     [
-        ("between", Vec3::new(5.0, 14.0, 8.0)),
+        ("between", Vec3::new(5.0, 14.0, 11.0)),
         ("valley", Vec3::new(3.0, 24.0, 8.0)),
         ("flank", Vec3::new(12.0, 18.0, 9.0)),
     ]
