@@ -21,32 +21,18 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use aviary_interfaces::math::{Rot3, Vec3};
+use aviary_interfaces::math::Vec3;
 use aviary_sim::world::{AbstractSensor, AbstractSensorParams, ObstacleShape, World};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+
+#[path = "common/ellipsoids.rs"]
+mod ellipsoids;
+use ellipsoids::world;
 
 const PARAMS: AbstractSensorParams = AbstractSensorParams {
     range: 5.0,
     spacing: 0.25,
 };
-
-/// Five ellipsoids in the spirit of the thesis's ch4 multi-obstacle scene (start
-/// [15, 5, 7], goal [−10, 35, 14]; the thesis does not list the obstacles).
-fn world() -> World {
-    let e = |c: [f64; 3], s: [f64; 3], rpy: [f64; 3]| ObstacleShape::Ellipsoid {
-        center: Vec3::from(c),
-        semi_axes: Vec3::from(s),
-        rotation: Rot3::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    };
-    World::new(vec![
-        e([10.0, 10.0, 8.0], [5.0, 7.0, 2.0], [0.0, 0.0, 0.3]),
-        e([0.0, 18.0, 10.0], [3.0, 2.0, 6.0], [0.3, 0.2, 0.1]),
-        e([-6.0, 28.0, 12.0], [6.0, 4.0, 3.0], [0.0, 0.9, 0.4]),
-        e([8.0, 26.0, 4.0], [2.0, 2.5, 2.0], [0.0, 0.0, 0.0]),
-        e([16.0, 20.0, 14.0], [7.0, 3.5, 2.5], [1.0, -0.4, 2.0]),
-    ])
-    .expect("valid world")
-}
 
 /// 64 positions about 0.5–4.5 m off the obstacles' surfaces (a fixed golden-ratio
 /// sweep over the samples, stepped out away from the obstacle's centre).

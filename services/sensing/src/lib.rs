@@ -19,6 +19,7 @@
 //! obstacle_clusters   Euclidean clustering of world points into obstacles (ch. 4)
 //! ellipsoid_fit       ellipsoid per obstacle: Li–Griffiths fit, MVEE bound fallback
 //! tangent_direction   T_i of eq. equ:ch4:optProblem, random tangent, heading test
+//! track_memory        ch. 4: a tracked obstacle's world-frame point memory
 //! ellipsoid_perception ch. 4 pipeline: points → tracked ellipsoids, nearest d_i, ḋ_i, T_i, Γ
 //! pipeline            the Pipeline trait the sensing process steps per cloud
 //! nearest_obstacle_pipeline  `nearest_obstacle`: perceive() behind the trait
@@ -47,6 +48,7 @@ pub mod safe_direction;
 pub mod sensing_params;
 pub mod sensor_cloud;
 pub mod tangent_direction;
+mod track_memory;
 
 pub use distance_rate::{DistanceRate, DistanceRateParams};
 pub use ellipsoid_fit::{
