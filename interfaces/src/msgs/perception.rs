@@ -21,6 +21,13 @@ crate::message! {
         [""] pub cloud_points: u32,
         /// 1 when an obstacle is known (seen now or remembered), else 0.
         [""] pub obstacle_seen: u32,
+        /// 1 when the heading ray (from the vehicle along its velocity) meets the known
+        /// obstacle, else 0: the case split of the thesis's Γ (ch. 4, after eq.
+        /// `equ:ch4:navigationLaw3D`).
+        [""] pub heading_intersects: u32,
+        /// Size of the pipeline's memory after this cloud: remembered points
+        /// (`nearest_obstacle`), tracked obstacles (`ellipsoids`).
+        [""] pub remembered_points: u32,
     }
 }
 crate::impl_stamped!(Perception);

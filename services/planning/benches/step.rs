@@ -81,6 +81,11 @@ impl Sphere {
             distance_rate: v.dot(&n),
             nearest_point: self.center + n * self.radius,
             safe_direction,
+            heading_intersects: {
+                let (h, c) = (v.normalize(), self.center - p);
+                let t = c.dot(&h);
+                t > 0.0 && c.norm_squared() - t * t <= self.radius * self.radius
+            },
         }
     }
 }
@@ -140,6 +145,8 @@ fn perception(sc: &Scenario, frame: u64, p: Vec3, v: Vec3) -> Perception {
         safe_direction: o.safe_direction.into(),
         cloud_points: 3000,
         obstacle_seen: 1,
+        heading_intersects: u32::from(o.heading_intersects),
+        remembered_points: 0,
     }
 }
 

@@ -29,11 +29,12 @@
 //! deeper into the obstacle before it clears that edge); it cannot be decided from `p_n`
 //! alone, which is why sensing reports whether the heading ray hits its fitted obstacle.
 //!
-//! Chapter 5 (`AvoidancePlane::at_switch`) still uses its nearest-point rule `Γ =
-//! sign((p_n − p_r)·s_r)` (the obstacle is ahead), which is case 1 only when the heading
-//! hits the obstacle: for a heading that misses an obstacle beside the course, with a
-//! safe direction towards it, it gives `+1` and turns into it (test
-//! `ch4_avoidance_sign::ch5_rule_fails_for_a_heading_that_misses_a_cylinder`).
+//! Both chapters use it at their switch (`AvoidancePlane::at_switch`,
+//! `PlaneOfAvoidance::at_switch`). Chapter 5's former nearest-point rule `Γ =
+//! sign((p_n − p_r)·s_r)` (the obstacle is ahead) is case 1 only when the heading hits
+//! the obstacle: for a heading that misses an obstacle beside the course, with a safe
+//! direction towards it, it gives `+1` and turns into it (test
+//! `ch4_avoidance_sign::ch5_gamma_turns_away_from_a_cylinder_the_heading_misses`).
 
 use aviary_interfaces::math::Vec3;
 

@@ -8,7 +8,6 @@
 //! when the mode changed; no recorded diagnostic. The planner state is created at the
 //! vehicle's first planning frame, from its state there.
 
-use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{
     event_kind, Event, Perception, TrajectoryReference, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT,
 };
@@ -92,12 +91,7 @@ impl Strategy for Ch5Strategy {
             Some(pl) => pl,
             slot => slot.insert(Ch5State::new(s.position(), s.velocity(), goal, params)?),
         };
-        let obstacle = (p.obstacle_seen != 0).then(|| ObstacleObservation {
-            distance: p.distance,
-            distance_rate: p.distance_rate,
-            nearest_point: Vec3::from(p.nearest_point),
-            safe_direction: Vec3::from(p.safe_direction),
-        });
+        let obstacle = ObstacleObservation::from_perception(p);
         let out = step(
             planner,
             params,

@@ -181,6 +181,8 @@ mod tests {
             safe_direction: [0.0, 2.0, -1.0],
             cloud_points: 100,
             obstacle_seen: 1,
+            heading_intersects: 1,
+            remembered_points: 0,
         }
     }
 
@@ -309,12 +311,7 @@ mod tests {
             let pl = planner.get_or_insert_with(|| {
                 Ch5State::new(s.position(), s.velocity(), goal, &params).expect("finite")
             });
-            let obstacle = (p.obstacle_seen != 0).then(|| ObstacleObservation {
-                distance: p.distance,
-                distance_rate: p.distance_rate,
-                nearest_point: Vec3::from(p.nearest_point),
-                safe_direction: Vec3::from(p.safe_direction),
-            });
+            let obstacle = ObstacleObservation::from_perception(&p);
             let out = step(pl, &params, &PlannerInput { goal, dt, obstacle });
             let header = Header::new(0, k, s.header.stamp_ns, 0);
             let reference = TrajectoryReference {

@@ -19,19 +19,21 @@
 //! `Ω_OA = −Γ Ω_max tanh(μσ_d) i_n`. The closed-loop tests in `tests/` fail with the
 //! printed sign.
 //!
-//! **Γ.** Evaluated once at `t_s1` and kept for the manoeuvre (ch. 4 defines it through
-//! `a(τ)`): `Γ = +1` when the obstacle is in the direction of motion,
-//! `(p_nearest − p_r)·s_r(t_s1) > 0` — the nearest-point form of ch. 4's "the heading ray
-//! intersects the obstacle", since a convex obstacle lies beyond its tangent plane at the
-//! nearest point — and `Γ = −1` otherwise. Re-evaluating Γ along the manoeuvre would flip
-//! the turn each time the obstacle passes abeam, while the side of the obstacle relative to
-//! `i_n(t)` does not change as the vehicle follows its boundary. For a heading that misses
-//! the obstacle this rule can contradict Γ's defining property ("Γ i_n directing away from
-//! the obstacle"); `avoidance_sign` has the rule that keeps it in every case (used by
-//! ch. 4), which ch. 5 does not use yet.
+//! **Γ.** Evaluated once at `t_s1` and kept for the manoeuvre, from the thesis's
+//! definition (ch. 4, after eq. `equ:ch4:navigationLaw3D`: "`Γ i_n` is always directing
+//! away from `O_i`"), shared with ch. 4 ([`crate::avoidance_sign`]): `Γ = +1` when the
+//! heading ray meets the obstacle (sensing's `heading_intersects`); otherwise `Γ = +1`
+//! if `i_n(t_s1)` already points away from the nearest point, `−1` if it points towards
+//! it. Re-evaluating Γ along the manoeuvre would flip the turn each time the obstacle
+//! passes abeam, while the side of the obstacle relative to `i_n(t)` does not change as
+//! the vehicle follows its boundary. Until 2026-12 this module used the nearest-point rule
+//! `Γ = sign((p_n − p_r)·s_r)`, which R1's `ḋ < 0` makes `+1` always, and which turned
+//! the vehicle into an obstacle beside the course when `i_T` pointed at it (test
+//! `ch4_avoidance_sign::ch5_gamma_turns_away_from_a_cylinder_the_heading_misses`).
 
 use aviary_interfaces::math::Vec3;
 
+use crate::avoidance_sign::avoidance_sign;
 use crate::steering_map::{fallback_perpendicular, perpendicular_component};
 
 /// Below this norm the part of `i_T` perpendicular to `s_r(t_s1)` counts as zero: `i_T`
@@ -94,8 +96,9 @@ pub struct AvoidancePlane {
 
 impl AvoidancePlane {
     /// Builds `P_av` at the switch: `i_Pav = s_r × i_T / ‖·‖` from the unit heading
-    /// `s_r(t_s1)` and the safe direction `i_T` (any non-zero length); `Γ` from the
-    /// reference position `p_r` and the nearest obstacle point (both [m], world).
+    /// `s_r(t_s1)` and the safe direction `i_T` (any non-zero length); `Γ` (module doc)
+    /// from whether the heading ray meets the obstacle, the reference position `p_r` and
+    /// the nearest obstacle point (both [m], world).
     ///
     /// When `i_T` is (anti-)parallel to `s_r`, see [`turn_in_plane`].
     pub fn at_switch(
@@ -103,17 +106,18 @@ impl AvoidancePlane {
         safe_direction: &Vec3,
         position: &Vec3,
         nearest: &Vec3,
+        heading_intersects: bool,
     ) -> Self {
         let turn = turn_in_plane(heading, safe_direction, position, nearest);
         let normal = heading.cross(&turn).normalize();
-        let direction_sign = if (nearest - position).dot(heading) > 0.0 {
-            1.0
-        } else {
-            -1.0
-        };
-        Self {
+        let plane = Self {
             normal,
-            direction_sign,
+            direction_sign: 1.0,
+        };
+        let i_n = plane.turn_direction(heading);
+        Self {
+            direction_sign: avoidance_sign(heading_intersects, &i_n, position, nearest),
+            ..plane
         }
     }
 
@@ -158,7 +162,8 @@ mod tests {
     fn plane_contains_heading_and_safe_direction() {
         let s = Vec3::x();
         let i_t = Vec3::new(0.0, 2.0, -1.0);
-        let plane = AvoidancePlane::at_switch(&s, &i_t, &Vec3::zeros(), &Vec3::new(0.75, 0.0, 0.0));
+        let plane =
+            AvoidancePlane::at_switch(&s, &i_t, &Vec3::zeros(), &Vec3::new(0.75, 0.0, 0.0), true);
         assert!(plane.normal.dot(&s).abs() < 1e-15 && plane.normal.dot(&i_t).abs() < 1e-15);
         assert!((plane.turn_direction(&s) - i_t.normalize()).norm() < 1e-15);
         assert_eq!(plane.direction_sign, 1.0);
@@ -167,10 +172,11 @@ mod tests {
     #[test]
     fn parallel_safe_direction_uses_projection_then_fallback() {
         let s = Vec3::x();
-        let off = AvoidancePlane::at_switch(&s, &-s, &Vec3::zeros(), &Vec3::new(0.7, -0.2, 0.0));
+        let off =
+            AvoidancePlane::at_switch(&s, &-s, &Vec3::zeros(), &Vec3::new(0.7, -0.2, 0.0), false);
         assert!((off.turn_direction(&s) - Vec3::y()).norm() < 1e-12);
         let dead_ahead =
-            AvoidancePlane::at_switch(&s, &-s, &Vec3::zeros(), &Vec3::new(0.7, 0.0, 0.0));
+            AvoidancePlane::at_switch(&s, &-s, &Vec3::zeros(), &Vec3::new(0.7, 0.0, 0.0), true);
         assert!((dead_ahead.turn_direction(&s) - Vec3::y()).norm() < 1e-12);
     }
 
@@ -180,7 +186,7 @@ mod tests {
         let s = Vec3::x();
         let p = Vec3::zeros();
         let nearest = Vec3::new(0.75, 0.0, -0.1);
-        let plane = AvoidancePlane::at_switch(&s, &Vec3::z(), &p, &nearest);
+        let plane = AvoidancePlane::at_switch(&s, &Vec3::z(), &p, &nearest, true);
         let away = (p - nearest).normalize();
         let d = (p - nearest).norm();
         // ḋ = V s·(p − n)/d rises when ṡ·(p − n) > 0: the turn must have Ω·(p − n) > 0.

@@ -45,6 +45,22 @@ pub struct ObstacleObservation {
     pub nearest_point: Vec3,
     /// Safe direction `i_T` [-], world ENU; any non-zero length (normalised here).
     pub safe_direction: Vec3,
+    /// The heading ray meets the obstacle (sensing's test along the direction of
+    /// motion): the case split of `Γ` ([`crate::avoidance_sign`]).
+    pub heading_intersects: bool,
+}
+
+impl ObstacleObservation {
+    /// The observation in a `Perception` message; `None` when it knows no obstacle.
+    pub fn from_perception(p: &aviary_interfaces::msgs::Perception) -> Option<Self> {
+        (p.obstacle_seen != 0).then(|| ObstacleObservation {
+            distance: p.distance,
+            distance_rate: p.distance_rate,
+            nearest_point: Vec3::from(p.nearest_point),
+            safe_direction: Vec3::from(p.safe_direction),
+            heading_intersects: p.heading_intersects != 0,
+        })
+    }
 }
 
 /// Inputs of one planner step.
@@ -289,6 +305,7 @@ pub fn step(state: &mut Ch5State, params: &Ch5Params, input: &PlannerInput) -> P
                             &safe_direction,
                             &reference.position,
                             &o.nearest_point,
+                            o.heading_intersects,
                         ),
                         safe_direction,
                         switch_position: reference.position,

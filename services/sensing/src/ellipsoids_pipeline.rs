@@ -14,14 +14,14 @@
 //!   `flags` ∋ [`OBSTACLES_HEADING_INTERSECTS`] when the heading ray meets the nearest
 //!   fit (`Γ = 1`).
 //! - `Perception`: `distance` = `d_i`, `distance_rate` = `ḋ_i`, `nearest_point`,
-//!   `safe_direction` = `T_i`, `cloud_points`, `obstacle_seen`; so a planner written
-//!   for `Perception` sees the chapter-4 quantities.
+//!   `safe_direction` = `T_i`, `cloud_points`, `obstacle_seen`, `heading_intersects`
+//!   (the flag above), `remembered_points` = the number of tracked obstacles; so a
+//!   planner written for `Perception` sees the chapter-4 quantities.
 //!
 //! With no obstacle tracked: `d = +∞`, `ḋ = 0`, nearest point `[+∞; 3]`, `T_i = 0`
 //! (as [`Perception::none`]), `nearest = u32::MAX`, no flag. A non-finite sensor pose
 //! (or position, or stamp) is such a frame too and leaves the state untouched. No
-//! field is ever NaN. The library `Perception::remembered_points` (not published)
-//! counts the tracked obstacles.
+//! field is ever NaN.
 
 use aviary_interfaces::math::{Pose, Quat, Vec3};
 use aviary_interfaces::msgs::{
@@ -124,6 +124,7 @@ impl Pipeline for EllipsoidsPipeline {
                 nearest_point: n.nearest_point,
                 safe_direction: n.tangent,
                 obstacle_seen: true,
+                heading_intersects: n.heading_intersects,
                 cloud_points: out.cloud_points,
                 remembered_points: tracked,
             },

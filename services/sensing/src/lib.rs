@@ -37,6 +37,7 @@ pub mod ellipsoid_fit;
 pub mod ellipsoid_perception;
 pub mod ellipsoids_config;
 pub mod ellipsoids_pipeline;
+pub mod heading_ray;
 pub mod nearest_obstacle;
 pub mod nearest_obstacle_pipeline;
 pub mod obstacle_clusters;

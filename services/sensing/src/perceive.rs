@@ -3,6 +3,7 @@
 use aviary_interfaces::math::{Pose, Vec3};
 
 use crate::distance_rate::DistanceRate;
+use crate::heading_ray::{heading_intersects, motion_heading};
 use crate::nearest_obstacle::nearest_point;
 use crate::obstacle_memory::ObstacleMemory;
 use crate::safe_direction::{goal_direction, safe_direction};
@@ -41,6 +42,9 @@ pub struct Perception {
     pub safe_direction: Vec3,
     /// An obstacle is known (seen in this cloud or remembered).
     pub obstacle_seen: bool,
+    /// The heading ray meets the known obstacle ([`heading_intersects`]): the case split
+    /// of `Γ` (thesis ch. 4, after eq. `equ:ch4:navigationLaw3D`).
+    pub heading_intersects: bool,
     /// Valid points of this cloud (finite, within range).
     pub cloud_points: usize,
     /// Points in the memory after this cloud.
@@ -56,6 +60,7 @@ impl Perception {
             nearest_point: Vec3::repeat(f64::INFINITY),
             safe_direction: Vec3::zeros(),
             obstacle_seen: false,
+            heading_intersects: false,
             cloud_points,
             remembered_points,
         }
@@ -126,26 +131,34 @@ pub fn perceive(
         .update(input.stamp, d, kinematic_rate, &params.rate);
 
     let sp = &params.safe_direction;
+    let sensor_axis = input.sensor_pose.rotation * Vec3::x();
+    let r2 = sp.cluster_radius * sp.cluster_radius;
+    let obstacle: Vec<&Vec3> = world
+        .iter()
+        .chain(state.memory.points())
+        .filter(|q| (*q - nearest).norm_squared() <= r2)
+        .collect();
     let i_t = match sp.override_direction.and_then(|v| v.try_normalize(0.0)) {
         Some(fixed) => fixed,
         None => {
-            let sensor_axis = input.sensor_pose.rotation * Vec3::x();
             let g = goal_direction(&p, &input.goal, &[velocity, sensor_axis]);
-            let r2 = sp.cluster_radius * sp.cluster_radius;
-            let obstacle: Vec<&Vec3> = world
-                .iter()
-                .chain(state.memory.points())
-                .filter(|q| (*q - nearest).norm_squared() <= r2)
-                .collect();
             safe_direction(obstacle.iter().copied(), &p, &g, sp)
         }
     };
+    let heading = motion_heading(&velocity, &sensor_axis);
+    let hits = heading_intersects(
+        obstacle.iter().copied(),
+        &p,
+        &heading,
+        params.memory.voxel_size,
+    );
     Perception {
         d,
         d_dot,
         nearest_point: nearest,
         safe_direction: i_t,
         obstacle_seen: true,
+        heading_intersects: hits,
         cloud_points: world.len(),
         remembered_points: state.memory.len(),
     }

@@ -48,5 +48,7 @@ pub fn perception_message(p: &Perception, header: msgs::Header) -> msgs::Percept
         safe_direction: p.safe_direction.into(),
         cloud_points: p.cloud_points as u32,
         obstacle_seen: u32::from(p.obstacle_seen),
+        heading_intersects: u32::from(p.heading_intersects),
+        remembered_points: p.remembered_points.min(u32::MAX as usize) as u32,
     }
 }

@@ -1,8 +1,8 @@
 //! `Γ` (`avoidance_sign`) keeps its defining property, "`Γ i_n(τ)` points away from
 //! `O_i`", checked against the ground-truth geometry of a sphere (and a cylinder):
 //! a heading that hits turns out of the silhouette through the edge of `T_i`; a heading
-//! that misses turns so that the miss widens. The ch. 5 rule does not, for a heading
-//! that misses.
+//! that misses turns so that the miss widens; ch. 5's plane now takes the same Γ, and
+//! the nearest-point rule it replaced did not.
 
 use aviary_interfaces::math::{Rot3, Vec3};
 use aviary_planning::{avoidance_sign, AvoidancePlane, PlaneOfAvoidance};
@@ -131,7 +131,7 @@ fn cylinder_ray_clearance(axis_xy: &Vec3, r: f64, s: &Vec3, a: &Vec3) -> f64 {
 }
 
 #[test]
-fn ch5_rule_fails_for_a_heading_that_misses_a_cylinder() {
+fn ch5_gamma_turns_away_from_a_cylinder_the_heading_misses() {
     // Flying +x at 1 m; a vertical cylinder of radius 0.5 m with its axis at (3, −1.2):
     // the heading passes 0.7 m beside it. The safe direction i_T = −y points at it.
     let s = Vec3::new(0.0, 0.0, 1.0);
@@ -146,18 +146,56 @@ fn ch5_rule_fails_for_a_heading_that_misses_a_cylinder() {
         let turned = rotated(&a, &axis_towards(&a, &away), 1e-3);
         cylinder_ray_clearance(&axis, r, &s, &turned)
     };
-    // Chapter 5 today: Γ = sign((q − p_r)·s_r) = +1 (the nearest point is ahead), and
-    // Γ i_n = −y turns into the cylinder.
-    let ch5 = AvoidancePlane::at_switch(&a, &i_t, &s, &nearest);
-    assert_eq!(ch5.direction_sign, 1.0);
-    let ch5_away = ch5.turn_direction(&a) * ch5.direction_sign;
+    // The nearest point is ahead, (q − p_r)·s_r > 0: the rule this replaced,
+    // Γ = sign((q − p_r)·s_r), gave +1 and Γ i_n = −y turned into the cylinder.
+    assert!((nearest - s).dot(&a) > 0.0);
+    let ch5 = AvoidancePlane::at_switch(&a, &i_t, &s, &nearest, false);
+    let away = ch5.turn_direction(&a) * ch5.direction_sign;
+    assert_eq!(ch5.direction_sign, -1.0);
     assert!(
-        clearance_after(ch5_away) < before,
-        "ch5 Γ i_n points at the cylinder"
+        clearance_after(away) > before,
+        "ch5 Γ i_n must widen the miss"
     );
-    // The shared rule: Γ = −1, Γ i_n = +y widens the miss.
+    // And it is ch. 4's Γ.
     let i_n = ch5.turn_direction(&a);
-    let gamma = avoidance_sign(false, &i_n, &s, &nearest);
-    assert_eq!(gamma, -1.0);
-    assert!(clearance_after(i_n * gamma) > before);
+    assert_eq!(
+        avoidance_sign(false, &i_n, &s, &nearest),
+        ch5.direction_sign
+    );
+}
+
+#[test]
+fn ch5_planner_passes_a_sphere_beside_the_course_on_its_own_side() {
+    // The course START → GOAL passes 0.35 m from a sphere's surface (< d₀ = 0.5 m, so R1
+    // fires), the heading ray misses it, and the fixed i_T points at it. Γ = −1 turns
+    // the reference away: it stays on its side (y > 0 − 1 mm), keeps d₀ − 5 cm and
+    // flies 1 % more than the straight line. The replaced Γ = +1 turned it towards the
+    // sphere and round its far side (y down to −1.89 m, 8.2 m flown).
+    use super::sphere::{simulate, Sphere, GOAL, START};
+    use aviary_planning::Ch5Params;
+    let params = Ch5Params::default();
+    let sphere = Sphere {
+        centre: Vec3::new(3.0, -0.85, 1.0),
+        radius: 0.5,
+    };
+    let run = simulate(&params, &sphere, -Vec3::y(), 3, 0.01, 30.0);
+    assert!(!run.switches.is_empty(), "R1 must fire");
+    let min_y = run
+        .outputs
+        .iter()
+        .map(|o| o.position.y)
+        .fold(f64::INFINITY, f64::min);
+    let flown: f64 = run
+        .outputs
+        .windows(2)
+        .map(|w| (w[1].position - w[0].position).norm())
+        .sum();
+    assert!(min_y > -1e-3, "crossed to the far side: y = {min_y}");
+    assert!(
+        run.min_surface_distance >= params.d0 - 0.05,
+        "clearance {}",
+        run.min_surface_distance
+    );
+    assert!(flown < 1.02 * (GOAL - START).norm(), "flew {flown} m");
+    assert!((run.state.reference.position - GOAL).norm() < 0.05);
 }

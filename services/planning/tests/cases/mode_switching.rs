@@ -19,6 +19,7 @@ fn obstacle_at(nearest: Vec3, distance_rate: f64) -> Option<ObstacleObservation>
         distance_rate,
         nearest_point: nearest,
         safe_direction: Vec3::y(),
+        heading_intersects: true,
     })
 }
 
@@ -148,6 +149,7 @@ fn avoiding(params: &Ch5Params, heading: Vec3, left_goal_cone: bool) -> Ch5State
             &Vec3::y(),
             &Vec3::zeros(),
             &Vec3::new(0.7, 0.0, 0.0),
+            true,
         ),
         safe_direction: Vec3::y(),
         switch_position: Vec3::zeros(),

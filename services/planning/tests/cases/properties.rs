@@ -57,6 +57,7 @@ fn random_state(rng: &mut Rng, params: &Ch5Params) -> Ch5State {
                 &rng.unit(),
                 &position,
                 &(position + rng.vec(1.0)),
+                rng.uniform(0.0, 1.0) < 0.5,
             ),
             safe_direction: rng.unit(),
             switch_position: position,
@@ -80,6 +81,7 @@ fn omega_is_perpendicular_to_heading_and_bounded_in_both_modes() {
             distance_rate: rng.uniform(-1.0, 1.0),
             nearest_point: p + rng.vec(1.2),
             safe_direction: rng.vec(1.0) + Vec3::new(0.0, 0.0, 1e-3),
+            heading_intersects: rng.uniform(0.0, 1.0) < 0.5,
         });
         let input = PlannerInput {
             goal: p + rng.vec(8.0),

@@ -70,6 +70,7 @@ fn camera_sensing_and_planner_avoid_the_sphere() {
                 distance_rate: out.d_dot,
                 nearest_point: out.nearest_point,
                 safe_direction: out.safe_direction,
+                heading_intersects: out.heading_intersects,
             });
         }
         let out = step(

@@ -26,7 +26,18 @@ impl Sphere {
             distance_rate: v.dot(&dir),
             nearest_point: self.centre + dir * self.radius,
             safe_direction,
+            heading_intersects: self.heading_intersects(p, v),
         }
+    }
+
+    /// Whether the ray from `p` along `v` meets the sphere (false for `v = 0`).
+    pub fn heading_intersects(&self, p: &Vec3, v: &Vec3) -> bool {
+        let Some(h) = v.try_normalize(0.0) else {
+            return false;
+        };
+        let rel = self.centre - p;
+        let t = rel.dot(&h);
+        t > 0.0 && rel.norm_squared() - t * t <= self.radius * self.radius
     }
 }
 

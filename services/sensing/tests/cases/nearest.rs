@@ -39,6 +39,34 @@ fn nearest_distance_of_a_sphere_cloud_matches_the_analytic_value() {
 }
 
 #[test]
+fn heading_intersects_follows_the_velocity_through_the_sensed_sphere() {
+    // Camera looking +x from 1 m up; the sphere ahead, 0.3 m left of the axis. Moving
+    // along +x the ray passes 0.2 m inside its silhouette; moving 20° to the right it
+    // misses by ≈ 0.65 m; hovering, the optical axis is the heading.
+    let sphere = Sphere {
+        centre: Vec3::new(3.0, 0.3, 1.0),
+        radius: 0.5,
+    };
+    let p = Vec3::new(0.0, 0.0, 1.0);
+    let seen = |velocity: Vec3| {
+        look(
+            &mut SensingState::default(),
+            &SensingParams::default(),
+            &[&sphere],
+            p,
+            velocity,
+            GOAL,
+            0.0,
+        )
+    };
+    assert!(seen(Vec3::new(0.5, 0.0, 0.0)).heading_intersects);
+    let right = Vec3::new(20f64.to_radians().cos(), -20f64.to_radians().sin(), 0.0);
+    let out = seen(right * 0.5);
+    assert!(out.obstacle_seen && !out.heading_intersects);
+    assert!(seen(Vec3::zeros()).heading_intersects);
+}
+
+#[test]
 fn sensor_to_world_transform_is_respected() {
     // Sensor yawed +120°, pitched 15° nose-down, mounted 0.1 m ahead of the vehicle
     // centre; the sphere sits in front of it in the world.
