@@ -19,4 +19,5 @@ mod live_tools;
 mod no_avoidance;
 mod replay_errors;
 mod resim;
+mod resim_ch4;
 mod two_vehicles;

@@ -1,6 +1,5 @@
 //! The planning node of a `reactive_ch5` scenario: the per-frame logic of the planning
-//! process for the chapter-5 strategy, with no IPC in it, so the process (`main.rs`) and
-//! re-simulation against a recording (`aviary resim`) run the same code.
+//! process for the chapter-5 strategy, with no IPC in it.
 //!
 //! For every vehicle it joins the state of each planning frame k (the trigger) with the
 //! perception of the last camera frame ≤ k and steps the ch5 reactive generator
@@ -9,8 +8,8 @@
 //! messages the process publishes: the [`TrajectoryReference`] (p_r, v_r, a_r, ψ_r)
 //! stamped with the trigger's frame and sim time, and a `MODE_SWITCH` [`Event`] when the
 //! mode changed. Header `seq` is left 0 (the bus fills it). It is
-//! [`StrategyNode<Ch5Strategy>`] under the names `aviary resim` uses; other strategies
-//! run through [`StrategyNode`] directly.
+//! [`StrategyNode<Ch5Strategy>`] under ch. 5 names (benches and tests use them); the
+//! process and `aviary resim` run [`StrategyNode`] of the scenario's strategy.
 //!
 //! ```
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -2,15 +2,16 @@
 //! diffing each pair leaf field by leaf field ([`diff_fields`]; `header.seq`, which
 //! the bus fills, is ignored). An output on one side only is missing or extra — except
 //! outputs produced after the vehicle's last recorded output of the topic every step
-//! publishes: the recording ended first, they are counted apart and not compared.
+//! publishes (the wiring's primary): the recording ended first, they are counted apart
+//! and not compared.
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::field_diff::diff_fields;
-use super::inputs::{output_topics, OutputTopic};
+use super::inputs::OutputTopic;
 use super::recorded::{Output, OutputKey, Recorded};
 use super::report::{Divergence, DivergenceKind, TopicStats};
-use super::ResimService;
+use super::wiring::Wiring;
 
 /// Leaf fields never compared: the bus fills them.
 const IGNORED_FIELDS: [&str; 1] = ["header.seq"];
@@ -30,10 +31,10 @@ pub(super) struct Comparison {
     pub divergences: Vec<Divergence>,
 }
 
-/// Compares the outputs `produced` by `service`'s node with the `recorded` ones of a
-/// scenario of `vehicles` vehicles; float fields within `tolerance` are equal.
+/// Compares the outputs `produced` by the node of `wiring` with the `recorded` ones of
+/// a scenario of `vehicles` vehicles; float fields within `tolerance` are equal.
 pub(super) fn compare(
-    service: ResimService,
+    wiring: &Wiring,
     vehicles: usize,
     recorded: &Recorded,
     produced: &BTreeMap<OutputKey, Output>,
@@ -42,7 +43,7 @@ pub(super) fn compare(
 ) -> Comparison {
     // The recording's span per vehicle: up to its last output of the topic every step
     // publishes (a recording cut short has no outputs after that).
-    let primary = output_topics(service)[0];
+    let primary = wiring.primary;
     let end: BTreeMap<u32, u64> = recorded
         .outputs
         .keys()
@@ -53,17 +54,17 @@ pub(super) fn compare(
             m
         });
 
-    let mut topics: BTreeMap<(u32, OutputTopic), TopicStats> = BTreeMap::new();
-    for v in 0..vehicles as u32 {
-        for t in output_topics(service) {
-            topics.insert(
-                (v, *t),
-                TopicStats {
-                    duplicates: recorded.duplicates.get(&(v, *t)).copied().unwrap_or(0),
-                    ..TopicStats::default()
-                },
-            );
-        }
+    // Every listed topic of every vehicle, and any other topic with something in it.
+    let mut topics: BTreeMap<(u32, OutputTopic), TopicStats> = (0..vehicles as u32)
+        .flat_map(|v| {
+            wiring
+                .outputs
+                .iter()
+                .map(move |t| ((v, *t), TopicStats::default()))
+        })
+        .collect();
+    for (key, n) in &recorded.duplicates {
+        topics.entry(*key).or_default().duplicates = *n;
     }
     let keys: BTreeSet<OutputKey> = recorded
         .outputs

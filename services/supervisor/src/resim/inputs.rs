@@ -1,39 +1,63 @@
-//! Which recorded channels feed which service and which carry the outputs a resim
-//! compares, read off the topic table (the channel's row and vehicle), never off the
-//! channel's name:
-//!
-//! | service  | fed (inputs)                          | compared (outputs)                              |
-//! |----------|---------------------------------------|-------------------------------------------------|
-//! | planning | `/v<i>/state`, `/v<i>/perception`     | `/v<i>/reference`, mode switches on `/v<i>/events` |
-//! | control  | `/v<i>/state`, `/v<i>/reference`      | `/v<i>/command`                                 |
-//!
-//! Every other channel (clouds, the clock, run-level topics, …) is ignored.
+//! The vocabulary of a resim: the recorded messages it feeds a node ([`Input`], of an
+//! [`InputTopic`]) and the outputs it compares ([`OutputTopic`]), each named by its
+//! topic-table kind, never by a channel name. Which of them a given resim reads is its
+//! [`Wiring`](super::wiring::Wiring).
 
-use aviary_interfaces::msgs::{Perception, State, TrajectoryReference};
+use std::any::Any;
+
+use aviary_interfaces::msgs::{Obstacles, Perception, State, TrajectoryReference};
 use aviary_interfaces::schema::MessageSchema;
-use aviary_interfaces::topics::{Scope, TopicKind, TopicSpec, TABLE};
-
-use super::ResimService;
+use aviary_interfaces::topics::{Scope, TopicKind, TABLE};
 
 /// An output topic a resim compares.
+///
+/// The message topics are every per-vehicle row the planning and control roles publish
+/// (in table order); the planning role's events on `/v<i>/events` are split by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[non_exhaustive]
 pub enum OutputTopic {
-    /// `/v<i>/reference` (planning).
+    /// `/v<i>/reference` (planning, `reactive_ch5`).
     Reference,
-    /// `MODE_SWITCH` events from planning on `/v<i>/events`.
-    ModeSwitch,
+    /// `/v<i>/avoidance` (planning, `reactive_ch4`'s recorded diagnostic).
+    Avoidance,
     /// `/v<i>/command` (control).
     Command,
+    /// `/v<i>/steering` (planning, `nonholonomic3d` vehicles).
+    Steering,
+    /// `/v<i>/planar_steering` (planning, `unicycle` vehicles).
+    PlanarSteering,
+    /// `/v<i>/velocity` (planning, `integrator` vehicles).
+    Velocity,
+    /// `MODE_SWITCH` events from planning on `/v<i>/events`.
+    ModeSwitch,
+    /// `FAULT` events from planning on `/v<i>/events`.
+    Fault,
 }
 
 impl OutputTopic {
+    /// The output topic of a message row of `kind`, if a resim compares it.
+    pub fn of_kind(kind: TopicKind) -> Option<OutputTopic> {
+        Some(match kind {
+            TopicKind::Reference => OutputTopic::Reference,
+            TopicKind::Avoidance => OutputTopic::Avoidance,
+            TopicKind::Command => OutputTopic::Command,
+            TopicKind::Steering => OutputTopic::Steering,
+            TopicKind::PlanarSteering => OutputTopic::PlanarSteering,
+            TopicKind::Velocity => OutputTopic::Velocity,
+            _ => return None,
+        })
+    }
+
     /// The topic-table kind of its channel.
     pub fn kind(self) -> TopicKind {
         match self {
             OutputTopic::Reference => TopicKind::Reference,
-            OutputTopic::ModeSwitch => TopicKind::Events,
+            OutputTopic::Avoidance => TopicKind::Avoidance,
             OutputTopic::Command => TopicKind::Command,
+            OutputTopic::Steering => TopicKind::Steering,
+            OutputTopic::PlanarSteering => TopicKind::PlanarSteering,
+            OutputTopic::Velocity => TopicKind::Velocity,
+            OutputTopic::ModeSwitch | OutputTopic::Fault => TopicKind::Events,
         }
     }
 
@@ -46,6 +70,7 @@ impl OutputTopic {
     pub fn label(self, v: u32) -> String {
         match self {
             OutputTopic::ModeSwitch => format!("{} (planning mode switches)", self.channel(v)),
+            OutputTopic::Fault => format!("{} (planning faults)", self.channel(v)),
             t => t.channel(v),
         }
     }
@@ -56,27 +81,35 @@ impl OutputTopic {
     }
 }
 
-/// The output topics of `service`; the first is the one that every step publishes.
-pub(super) fn output_topics(service: ResimService) -> &'static [OutputTopic] {
-    match service {
-        ResimService::Planning => &[OutputTopic::Reference, OutputTopic::ModeSwitch],
-        ResimService::Control => &[OutputTopic::Command],
-    }
-}
-
-/// A recorded input topic.
+/// A recorded input topic (a message type a resim can feed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum InputTopic {
     State,
     Perception,
+    Obstacles,
     Reference,
 }
 
+impl InputTopic {
+    /// The input topic of a row of `kind`, if a resim can feed its messages.
+    pub(super) fn of_kind(kind: TopicKind) -> Option<InputTopic> {
+        Some(match kind {
+            TopicKind::State => InputTopic::State,
+            TopicKind::Perception => InputTopic::Perception,
+            TopicKind::Obstacles => InputTopic::Obstacles,
+            TopicKind::Reference => InputTopic::Reference,
+            _ => return None,
+        })
+    }
+}
+
 /// A recorded input, in the order it is fed.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(super) enum Input {
     State(State),
     Perception(Perception),
+    /// Boxed: over 1.5 kB (16 ellipsoids), several times any other input.
+    Obstacles(Box<Obstacles>),
     Reference(TrajectoryReference),
 }
 
@@ -86,35 +119,20 @@ impl Input {
         match self {
             Input::State(_) => TopicKind::State,
             Input::Perception(_) => TopicKind::Perception,
+            Input::Obstacles(_) => TopicKind::Obstacles,
             Input::Reference(_) => TopicKind::Reference,
         }
     }
-}
 
-/// What a channel is to a resim.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Role {
-    Input(InputTopic),
-    Output(OutputTopic),
-    Ignored,
-}
-
-/// What a channel on table row `spec` is to a resim of `service`: only per-vehicle
-/// topics feed a node or carry its outputs.
-pub(super) fn role_of(service: ResimService, spec: &TopicSpec) -> Role {
-    use ResimService::{Control, Planning};
-    use TopicKind as K;
-    if spec.scope != Scope::Vehicle {
-        return Role::Ignored;
-    }
-    match (service, spec.kind) {
-        (_, K::State) => Role::Input(InputTopic::State),
-        (Planning, K::Perception) => Role::Input(InputTopic::Perception),
-        (Planning, K::Reference) => Role::Output(OutputTopic::Reference),
-        (Planning, K::Events) => Role::Output(OutputTopic::ModeSwitch),
-        (Control, K::Reference) => Role::Input(InputTopic::Reference),
-        (Control, K::Command) => Role::Output(OutputTopic::Command),
-        _ => Role::Ignored,
+    /// The message, for a node generic over its input type to take as its own
+    /// (`downcast_ref::<S::Observation>()`).
+    pub(super) fn message(&self) -> &dyn Any {
+        match self {
+            Input::State(m) => m,
+            Input::Perception(m) => m,
+            Input::Obstacles(m) => &**m,
+            Input::Reference(m) => m,
+        }
     }
 }
 
@@ -131,38 +149,22 @@ pub(super) fn vehicle_channel(kind: TopicKind, v: u32) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use aviary_interfaces::roles::Role;
     use aviary_interfaces::topics::parse_spec;
 
     #[test]
-    fn every_role_is_a_per_vehicle_row_and_its_channel_parses_back() {
-        for service in [ResimService::Planning, ResimService::Control] {
-            let mut inputs = Vec::new();
-            for spec in TABLE {
-                let role = role_of(service, spec);
-                if spec.scope != Scope::Vehicle {
-                    assert_eq!(role, Role::Ignored, "{service} {:?}", spec.pattern);
-                    continue;
+    fn every_output_row_of_planning_and_control_is_an_output_topic() {
+        for spec in TABLE.iter().filter(|s| s.scope == Scope::Vehicle) {
+            let published = matches!(spec.role(), Some(Role::Planning | Role::Control));
+            match OutputTopic::of_kind(spec.kind) {
+                Some(t) => {
+                    assert!(published, "{:?} is not a service output", spec.kind);
+                    assert_eq!(t.kind(), spec.kind);
+                    assert_eq!(t.schema().type_name, spec.type_name());
+                    let (parsed, v, _) = parse_spec(&t.channel(3)).expect("a table topic");
+                    assert_eq!((parsed.kind, v), (spec.kind, Some(3)));
                 }
-                if let Role::Input(t) = role {
-                    inputs.push(t);
-                }
-                let channel = vehicle_channel(spec.kind, 3);
-                let (parsed, v, _) = parse_spec(&channel).expect("a table topic");
-                assert_eq!(
-                    (parsed.kind, parsed.scope, v),
-                    (spec.kind, Scope::Vehicle, Some(3))
-                );
-            }
-            // Both nodes step on the state; each has one other input.
-            assert_eq!(inputs.len(), 2, "{service}: {inputs:?}");
-            assert!(inputs.contains(&InputTopic::State));
-            for t in output_topics(service) {
-                let spec = TABLE
-                    .iter()
-                    .find(|s| s.kind == t.kind() && s.scope == Scope::Vehicle)
-                    .expect("a per-vehicle row");
-                assert_eq!(role_of(service, spec), Role::Output(*t));
-                assert_eq!(t.schema().type_name, spec.type_name());
+                None => assert!(!published, "{:?} has no OutputTopic", spec.kind),
             }
         }
         assert_eq!(OutputTopic::Command.channel(0), "/v0/command");
@@ -170,14 +172,27 @@ mod tests {
             OutputTopic::ModeSwitch.label(2),
             "/v2/events (planning mode switches)"
         );
+        assert_eq!(OutputTopic::Fault.label(0), "/v0/events (planning faults)");
     }
 
     #[test]
     fn inputs_rank_in_the_causal_order_of_a_frame() {
         let rank = |i: Input| crate::recording::frame_order(i.kind());
         let s = rank(Input::State(State::default()));
+        let o = rank(Input::Obstacles(Box::default()));
         let p = rank(Input::Perception(Perception::default()));
         let r = rank(Input::Reference(TrajectoryReference::default()));
-        assert!(s < p && p < r, "state {s}, perception {p}, reference {r}");
+        assert!(
+            s < o && o < p && p < r,
+            "state {s}, obstacles {o}, perception {p}, reference {r}"
+        );
+        assert_eq!(
+            InputTopic::of_kind(TopicKind::Obstacles),
+            Some(InputTopic::Obstacles)
+        );
+        assert!(Input::Obstacles(Box::default())
+            .message()
+            .downcast_ref::<Obstacles>()
+            .is_some());
     }
 }

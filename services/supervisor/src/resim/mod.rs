@@ -3,10 +3,18 @@
 //! outputs against the recorded ones, frame by frame and field by field.
 //!
 //! ```text
-//! recording ──scenario_toml (+ --set overrides)──▶ PlanningNode / ControlNode
-//!     │  /v<i>/state, /v<i>/perception | /v<i>/reference   (log-time order)  ──▶ node
-//!     └─ /v<i>/reference + planning mode switches | /v<i>/command  ◀──diff──  outputs
+//! recording ──scenario_toml (+ --set overrides)──▶ StrategyNode<S> / ControlNode
+//!     │  planning: /v<i>/state + S's observation     (log-time order)  ──▶ node
+//!     │  control:  /v<i>/state + /v<i>/reference
+//!     └─ planning: S's command, diagnostic, mode switches, faults
+//!        control:  /v<i>/command                               ◀──diff── outputs
 //! ```
+//!
+//! The planning strategy `S` is the scenario's `[strategy] kind`, looked up in the
+//! planning registry: `reactive_ch5` (perception → reference) and `reactive_ch4`
+//! (obstacles → steering + avoidance state) today, any strategy registered later
+//! without a change here as long as its messages are ones resim feeds and compares
+//! ([`OutputTopic`]; otherwise a [`ResimError::Unsupported`] names what is missing).
 //!
 //! Outputs are matched by (vehicle, topic, frame); `header.seq` (filled by the bus) is
 //! ignored, every other leaf field is compared — bit for bit at `--tolerance 0`. The
@@ -15,22 +23,27 @@
 //!
 //! ```text
 //! resim/
-//!   mod.rs            ResimArgs, ResimService, ResimError, resim(): the steps below
-//!   overrides.rs      --set KEY=VALUE on the scenario text
-//!   inputs.rs         which recorded channels feed which service, which carry outputs
-//!   recorded.rs       the recording's inputs and outputs (through crate::recording)
-//!   replayed_node.rs  the pure node run over the inputs in playing order
-//!   compare.rs        outputs matched by (vehicle, topic, frame) and diffed
-//!   field_diff.rs     leaf-by-leaf diff of two messages from their schema
-//!   report.rs         ResimReport, Divergence, TopicStats and the printed report
+//!   mod.rs              ResimArgs, ResimService, ResimError, resim(): the steps below
+//!   overrides.rs        --set KEY=VALUE on the scenario text
+//!   inputs.rs           the messages fed (Input) and the outputs compared (OutputTopic)
+//!   wiring.rs           which recorded channels feed a resim, which carry its outputs
+//!   recorded.rs         the recording's inputs and outputs (through crate::recording)
+//!   replayed_node.rs    ReplayNode: a pure node run over the inputs in playing order;
+//!                       the control node
+//!   strategy_replay.rs  StrategyReplay<S>: the planning node of any Strategy
+//!   compare.rs          outputs matched by (vehicle, topic, frame) and diffed
+//!   field_diff.rs       leaf-by-leaf diff of two messages from their schema
+//!   report.rs           ResimReport, Divergence, TopicStats and the printed report
 //! ```
 
 use std::fmt;
 use std::path::PathBuf;
 
 use aviary_control::node::ControlNodeError;
-use aviary_interfaces::scenario::ScenarioError;
+use aviary_interfaces::scenario::{Scenario, ScenarioError};
 use aviary_planning::node::{PlanningNodeError, PlanningStepError};
+use aviary_planning::strategies::{self, StrategyVisitor};
+use aviary_planning::Strategy;
 
 mod compare;
 mod field_diff;
@@ -39,15 +52,21 @@ mod overrides;
 mod recorded;
 mod replayed_node;
 mod report;
+mod strategy_replay;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_ch4;
+mod wiring;
 
 pub use field_diff::{diff_fields, FieldDiff, FieldValue};
 pub use inputs::OutputTopic;
 pub use overrides::{apply_overrides, OverrideError, SetOverride};
 pub use report::{Divergence, DivergenceKind, ResimReport, TopicStats};
 
-use crate::recording::RUN_METADATA;
+use crate::recording::{RecordingFile, RUN_METADATA};
+use replayed_node::{ControlReplay, ReplayNode};
+use strategy_replay::StrategyReplay;
 
 /// Key of the recorded scenario text in [`RUN_METADATA`].
 const SCENARIO_KEY: &str = "scenario_toml";
@@ -56,7 +75,9 @@ const SCENARIO_KEY: &str = "scenario_toml";
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
 #[non_exhaustive]
 pub enum ResimService {
-    /// The ch5 planner: state + perception → reference (+ mode-switch events).
+    /// The planning role of the scenario's strategy: state + its observation → its
+    /// command, diagnostics and events (`reactive_ch5`: perception → reference;
+    /// `reactive_ch4`: obstacles → steering + avoidance state).
     Planning,
     /// The tracking controller: state + reference → attitude-thrust command.
     Control,
@@ -194,6 +215,13 @@ pub enum ResimError {
     PlanningNode(#[from] PlanningNodeError),
     #[error("planning step: {0}")]
     PlanningStep(#[from] PlanningStepError),
+    #[error("planning step ({strategy}): {source}")]
+    StrategyStep {
+        strategy: &'static str,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error("planning strategy `{strategy}`: resim cannot {what}")]
+    Unsupported { strategy: String, what: String },
     #[error("control node: {0}")]
     ControlNode(#[from] ControlNodeError),
     #[error("control step: {0}")]
@@ -228,31 +256,69 @@ pub fn resim(args: &ResimArgs) -> Result<ResimReport, ResimError> {
         ),
     };
     let scenario = apply_overrides(&text, &origin, &args.set)?;
-    let vehicles = scenario.vehicles.len();
+    let session = Session {
+        args,
+        file: &file,
+        scenario: &scenario,
+        origin,
+    };
+    match args.service {
+        ResimService::Planning => {
+            strategies::visit(&scenario, session).map_err(PlanningNodeError::from)?
+        }
+        ResimService::Control => session.run(ControlReplay::new(&scenario)?),
+    }
+}
 
-    let recorded = recorded::read_recorded(&file, args.service, vehicles)?;
-    let produced = replayed_node::run_node(&scenario, args.service, &recorded.inputs)?;
-    let c = compare::compare(
-        args.service,
-        vehicles,
-        &recorded,
-        &produced,
-        args.tolerance,
-        args.max_report,
-    );
-    Ok(ResimReport {
-        file: path.to_path_buf(),
-        service: args.service,
-        run: file.meta.get("run").cloned(),
-        seed: file.meta.get("seed").cloned(),
-        scenario_origin: origin,
-        overrides: args.set.iter().map(|o| o.to_string()).collect(),
-        tolerance: args.tolerance,
-        inputs: recorded.inputs.len() as u64,
-        frames_compared: c.frames_compared,
-        topics: c.topics,
-        divergent_outputs: c.divergent_outputs,
-        first_per_vehicle: c.first_per_vehicle,
-        divergences: c.divergences,
-    })
+/// One resim once its scenario is known; [`Session::run`] does the rest with the node.
+struct Session<'a> {
+    args: &'a ResimArgs,
+    file: &'a RecordingFile,
+    scenario: &'a Scenario,
+    origin: String,
+}
+
+/// Planning: the node of the scenario's strategy type.
+impl StrategyVisitor for Session<'_> {
+    type Output = Result<ResimReport, ResimError>;
+
+    fn visit<S: Strategy>(self) -> Self::Output {
+        let node = StrategyReplay::<S>::new(self.scenario)?;
+        self.run(node)
+    }
+}
+
+impl Session<'_> {
+    /// Reads what `node` is fed and compares, runs it, compares.
+    fn run<N: ReplayNode>(self, mut node: N) -> Result<ResimReport, ResimError> {
+        let (args, file) = (self.args, self.file);
+        let vehicles = self.scenario.vehicles.len();
+        let recorded = recorded::read_recorded(file, args.service, node.wiring(), vehicles)?;
+        let produced = replayed_node::run_node(&mut node, &recorded.inputs)?;
+        let c = compare::compare(
+            node.wiring(),
+            vehicles,
+            &recorded,
+            &produced,
+            args.tolerance,
+            args.max_report,
+        );
+        Ok(ResimReport {
+            file: file.path.clone(),
+            service: args.service,
+            strategy: (args.service == ResimService::Planning)
+                .then(|| self.scenario.strategy.kind.clone()),
+            run: file.meta.get("run").cloned(),
+            seed: file.meta.get("seed").cloned(),
+            scenario_origin: self.origin,
+            overrides: args.set.iter().map(|o| o.to_string()).collect(),
+            tolerance: args.tolerance,
+            inputs: recorded.inputs.len() as u64,
+            frames_compared: c.frames_compared,
+            topics: c.topics,
+            divergent_outputs: c.divergent_outputs,
+            first_per_vehicle: c.first_per_vehicle,
+            divergences: c.divergences,
+        })
+    }
 }

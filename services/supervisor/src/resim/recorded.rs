@@ -15,7 +15,8 @@ use aviary_interfaces::topics::TopicKind;
 use aviary_interfaces::zero_copy::{as_bytes, PlainOldDataWithoutPadding};
 use aviary_planning::node::EVENT_SOURCE;
 
-use super::inputs::{role_of, vehicle_channel, Input, InputTopic, OutputTopic, Role};
+use super::inputs::{vehicle_channel, Input, InputTopic, OutputTopic};
+use super::wiring::{ChannelRole, Wiring};
 use super::{ResimError, ResimService};
 use crate::recording::{
     frame_order, ChannelCheckError, ChannelMessage, RecordingFile, RecordingOpenError,
@@ -52,11 +53,12 @@ pub(super) fn open(path: &Path) -> Result<RecordingFile, ResimError> {
     })
 }
 
-/// Reads the inputs and outputs of `service` for a scenario of `vehicles` vehicles;
-/// every vehicle must have recorded states.
+/// Reads the inputs and outputs of `wiring` (a resim of `service`) for a scenario of
+/// `vehicles` vehicles; every vehicle must have recorded states.
 pub(super) fn read_recorded(
     file: &RecordingFile,
     service: ResimService,
+    wiring: &Wiring,
     vehicles: usize,
 ) -> Result<Recorded, ResimError> {
     let path = file.path.as_path();
@@ -77,8 +79,8 @@ pub(super) fn read_recorded(
         let (Some(spec), Some(v)) = (ch.spec, ch.vehicle) else {
             continue;
         };
-        let role = role_of(service, spec);
-        if role == Role::Ignored {
+        let role = wiring.role_of(spec);
+        if role == ChannelRole::Ignored {
             continue;
         }
         if checked.insert(ch.id) {
@@ -92,35 +94,36 @@ pub(super) fn read_recorded(
                 });
             }
         }
-        match role {
-            Role::Ignored => {}
-            Role::Input(topic) => {
+        let topic = match role {
+            ChannelRole::Ignored => continue,
+            ChannelRole::Input(topic) => {
                 let input = match topic {
                     InputTopic::State => Input::State(decode(path, &m)?),
                     InputTopic::Perception => Input::Perception(decode(path, &m)?),
+                    InputTopic::Obstacles => Input::Obstacles(Box::new(decode(path, &m)?)),
                     InputTopic::Reference => Input::Reference(decode(path, &m)?),
                 };
                 rec.inputs.push((m.log_time, v as usize, input));
                 *input_counts.entry(ch.name.clone()).or_default() += 1;
+                continue;
             }
-            Role::Output(topic) => {
-                if topic == OutputTopic::ModeSwitch && !is_planning_mode_switch(&decode(path, &m)?)
-                {
-                    continue;
-                }
-                let Some((header, bytes)) = stamped(path, &m, spec.kind)? else {
-                    continue;
-                };
-                match rec.outputs.entry((v, topic, header.frame)) {
-                    Entry::Vacant(e) => {
-                        e.insert(Output {
-                            stamp_ns: header.stamp_ns,
-                            bytes,
-                        });
-                    }
-                    Entry::Occupied(_) => *rec.duplicates.entry((v, topic)).or_default() += 1,
-                }
+            ChannelRole::Output(topic) => topic,
+            ChannelRole::PlanningEvents => match planning_event(&decode(path, &m)?) {
+                Some(topic) => topic,
+                None => continue,
+            },
+        };
+        let Some((header, bytes)) = stamped(path, &m, spec.kind)? else {
+            continue;
+        };
+        match rec.outputs.entry((v, topic, header.frame)) {
+            Entry::Vacant(e) => {
+                e.insert(Output {
+                    stamp_ns: header.stamp_ns,
+                    bytes,
+                });
             }
+            Entry::Occupied(_) => *rec.duplicates.entry((v, topic)).or_default() += 1,
         }
     }
     // Log-time order; within a frame the causal order; the sort is stable.
@@ -139,9 +142,17 @@ pub(super) fn read_recorded(
     Ok(rec)
 }
 
-/// A mode switch of the planning service (other events on the channel are the sim's).
-fn is_planning_mode_switch(e: &Event) -> bool {
-    e.kind == event_kind::MODE_SWITCH && e.source_str() == EVENT_SOURCE
+/// What a planning event is compared as: its mode switches and faults (other events
+/// on the channel are the sim's).
+fn planning_event(e: &Event) -> Option<OutputTopic> {
+    if e.source_str() != EVENT_SOURCE {
+        return None;
+    }
+    match e.kind {
+        event_kind::MODE_SWITCH => Some(OutputTopic::ModeSwitch),
+        event_kind::FAULT => Some(OutputTopic::Fault),
+        _ => None,
+    }
 }
 
 /// A message of a fixed-size topic of `kind`: its header and raw struct bytes;

@@ -1,6 +1,8 @@
-//! Running the service's pure node — `PlanningNode` or `ControlNode`, the same code the
-//! service process runs — over the recorded inputs in playing order: each input is
-//! pushed, then every output the node has ready for that vehicle is taken.
+//! Running the service's pure node — the same code the service process runs — over the
+//! recorded inputs in playing order: each input is pushed, then every output the node
+//! has ready for that vehicle is taken. [`ReplayNode`] is that loop's view of a node:
+//! [`ControlReplay`] here, and [`StrategyReplay`](super::strategy_replay::StrategyReplay)
+//! for the planning role of any strategy.
 
 use std::collections::BTreeMap;
 
@@ -8,67 +10,79 @@ use aviary_control::node::ControlNode;
 use aviary_interfaces::msgs::Header;
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::zero_copy::as_bytes;
-use aviary_planning::node::{PlanningNode, PlanningStepError};
 
 use super::inputs::{Input, OutputTopic};
 use super::recorded::{Output, OutputKey};
-use super::{ResimError, ResimService};
+use super::wiring::Wiring;
+use super::ResimError;
 
-/// Feeds `inputs` (`(log time, vehicle, input)`, in playing order) to the node of
-/// `service` built from `scenario`; every output it produces, by (vehicle, topic,
-/// frame).
-pub(super) fn run_node(
-    scenario: &Scenario,
-    service: ResimService,
+/// Outputs by (vehicle, topic, frame).
+pub(super) type Outputs = BTreeMap<OutputKey, Output>;
+
+/// A service's pure node as a resim drives it.
+pub(super) trait ReplayNode {
+    /// What it is fed and what of it is compared.
+    fn wiring(&self) -> &Wiring;
+
+    /// Pushes `input` of vehicle `v` (inputs it does not read are skipped), then puts
+    /// every output it has ready for `v` into `out`.
+    fn feed(&mut self, v: usize, input: &Input, out: &mut Outputs) -> Result<(), ResimError>;
+}
+
+/// Feeds `inputs` (`(log time, vehicle, input)`, in playing order) to `node`; every
+/// output it produces, by (vehicle, topic, frame).
+pub(super) fn run_node<N: ReplayNode>(
+    node: &mut N,
     inputs: &[(u64, usize, Input)],
-) -> Result<BTreeMap<OutputKey, Output>, ResimError> {
+) -> Result<Outputs, ResimError> {
     let mut out = BTreeMap::new();
-    let mut put = |v: usize, t: OutputTopic, h: Header, b: &[u8]| {
-        out.insert(
-            (v as u32, t, h.frame),
-            Output {
-                stamp_ns: h.stamp_ns,
-                bytes: b.to_vec(),
-            },
-        );
-    };
-    match service {
-        ResimService::Planning => {
-            let mut node = PlanningNode::new(scenario)?;
-            for (_, v, input) in inputs {
-                match input {
-                    Input::State(s) => node.push_state(*v, *s).map_err(PlanningStepError::from)?,
-                    Input::Perception(p) => node
-                        .push_perception(*v, *p)
-                        .map_err(PlanningStepError::from)?,
-                    Input::Reference(_) => continue,
-                }
-                while let Some(o) = node.next_output(*v)? {
-                    put(
-                        *v,
-                        OutputTopic::Reference,
-                        o.reference.header,
-                        as_bytes(&o.reference),
-                    );
-                    if let Some(e) = o.mode_switch {
-                        put(*v, OutputTopic::ModeSwitch, e.header, as_bytes(&e));
-                    }
-                }
-            }
-        }
-        ResimService::Control => {
-            let mut node = ControlNode::new(scenario)?;
-            for (_, v, input) in inputs {
-                match input {
-                    Input::State(s) => node.push_state(*v, *s)?,
-                    Input::Reference(r) => node.push_reference(*v, *r)?,
-                    Input::Perception(_) => continue,
-                }
-                while let Some(c) = node.next_output(*v)? {
-                    put(*v, OutputTopic::Command, c.header, as_bytes(&c));
-                }
-            }
-        }
+    for (_, v, input) in inputs {
+        node.feed(*v, input, &mut out)?;
     }
     Ok(out)
+}
+
+/// Stores output `bytes` of vehicle `v` on `topic` under its header's frame.
+pub(super) fn put(out: &mut Outputs, v: usize, topic: OutputTopic, header: &Header, bytes: &[u8]) {
+    out.insert(
+        (v as u32, topic, header.frame),
+        Output {
+            stamp_ns: header.stamp_ns,
+            bytes: bytes.to_vec(),
+        },
+    );
+}
+
+/// The tracking controller (`ControlNode`): state + reference → command.
+pub(super) struct ControlReplay {
+    node: ControlNode,
+    wiring: Wiring,
+}
+
+impl ControlReplay {
+    /// The control node of `scenario`.
+    pub fn new(scenario: &Scenario) -> Result<Self, ResimError> {
+        Ok(ControlReplay {
+            node: ControlNode::new(scenario)?,
+            wiring: Wiring::control(),
+        })
+    }
+}
+
+impl ReplayNode for ControlReplay {
+    fn wiring(&self) -> &Wiring {
+        &self.wiring
+    }
+
+    fn feed(&mut self, v: usize, input: &Input, out: &mut Outputs) -> Result<(), ResimError> {
+        match input {
+            Input::State(s) => self.node.push_state(v, *s)?,
+            Input::Reference(r) => self.node.push_reference(v, *r)?,
+            _ => return Ok(()),
+        }
+        while let Some(c) = self.node.next_output(v)? {
+            put(out, v, OutputTopic::Command, &c.header, as_bytes(&c));
+        }
+        Ok(())
+    }
 }

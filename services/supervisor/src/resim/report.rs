@@ -78,6 +78,8 @@ pub struct TopicStats {
 pub struct ResimReport {
     pub file: PathBuf,
     pub service: ResimService,
+    /// `[strategy] kind` of the planning node re-run (`None` for control).
+    pub strategy: Option<String>,
     /// Run name of the recording (its metadata), if present.
     pub run: Option<String>,
     /// Seed of the recorded run (its metadata), if present.
@@ -146,8 +148,12 @@ impl fmt::Display for ResimReport {
         }
         writeln!(
             f,
-            "  {} resim of {}{}: scenario {}, {} input messages, tolerance {}",
+            "  {} resim{} of {}{}: scenario {}, {} input messages, tolerance {}",
             self.service,
+            match &self.strategy {
+                Some(k) => format!(" ({k})"),
+                None => String::new(),
+            },
             self.file.display(),
             match (&self.run, &self.seed) {
                 (Some(r), Some(s)) => format!(" (run `{r}`, seed {s})"),
@@ -235,6 +241,7 @@ mod tests {
         let mut r = ResimReport {
             file: PathBuf::from("x.mcap"),
             service: ResimService::Planning,
+            strategy: Some("reactive_ch5".into()),
             run: None,
             seed: None,
             scenario_origin: "x".into(),
@@ -256,7 +263,10 @@ mod tests {
         };
         let text = r.to_string();
         assert!(
-            text.starts_with("no divergence: 2 frames, 2 outputs identical\n"),
+            text.starts_with(
+                "no divergence: 2 frames, 2 outputs identical\n  planning resim (reactive_ch5) \
+                 of x.mcap: scenario x, 3 input messages, tolerance 0 (bit equality)\n"
+            ),
             "{text}"
         );
         let d = Divergence {

@@ -18,17 +18,17 @@ use super::*;
 const DEFAULT: &str = include_str!("../../../../sim/scenarios/default.toml");
 
 /// One channel of a test recording: its messages as `(log time, CDR bytes)`.
-struct TestChannel {
+pub(super) struct TestChannel {
     topic: &'static str,
     schema: &'static MessageSchema,
     /// The channel's `aviary.type_name` (the schema's unless a test changes it).
     type_name: &'static str,
-    layout_hash: u64,
+    pub(super) layout_hash: u64,
     messages: Vec<(u64, Vec<u8>)>,
 }
 
 impl TestChannel {
-    fn of<T: Schema + PlainOldDataWithoutPadding>(
+    pub(super) fn of<T: Schema + PlainOldDataWithoutPadding>(
         topic: &'static str,
         msgs: &[T],
         stamp: impl Fn(&T) -> u64,
@@ -53,7 +53,7 @@ impl TestChannel {
 
 /// Writes a recording the way the recorder does (its writer, metadata, channel
 /// metadata), with `meta` as the `aviary.run` record.
-fn write_mcap(name: &str, meta: Option<&str>, channels: &[TestChannel]) -> PathBuf {
+pub(super) fn write_mcap(name: &str, meta: Option<&str>, channels: &[TestChannel]) -> PathBuf {
     let path = std::env::temp_dir().join(format!(
         "aviary-resim-unit-{}-{name}.mcap",
         std::process::id()
