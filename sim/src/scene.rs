@@ -1,9 +1,52 @@
 //! Building the simulator's world and vehicles from a scenario.
 
 use aviary_interfaces::math::{Quat, Vec3};
-use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, WorldConfig};
+use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, Scenario, WorldConfig};
+use aviary_interfaces::schedule::Schedule;
 
+use crate::sensors::SensorFactory;
+use crate::vehicle::{SimVehicle, VehicleError};
 use crate::world::{DepthCameraParams, ObstacleShape, World, WorldError};
+
+/// Why [`Sim::new`] failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimBuildError {
+    /// The world's obstacles.
+    #[error("building the world: {0}")]
+    World(#[from] WorldError),
+    /// A vehicle's model or sensors.
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+}
+
+/// What is simulated: the schedule, the world and the vehicles. The sim process and
+/// the in-process runner build it the same way.
+pub struct Sim {
+    /// Frame rates and stamps.
+    pub schedule: Schedule,
+    /// The obstacles.
+    pub world: World,
+    /// The vehicles, in scenario order.
+    pub vehicles: Vec<SimVehicle>,
+}
+
+impl Sim {
+    /// The world and the vehicles of `sc`, at their starts.
+    pub fn new(sc: &Scenario) -> Result<Sim, SimBuildError> {
+        let schedule = Schedule::new(sc);
+        let world = world_from_config(&sc.world)?;
+        let mut factory = SensorFactory::default();
+        let vehicles = (0..sc.vehicles.len())
+            .map(|i| SimVehicle::new(i as u32, sc, &world, &mut factory))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Sim {
+            schedule,
+            world,
+            vehicles,
+        })
+    }
+}
 
 /// The world of a scenario.
 pub fn world_from_config(cfg: &WorldConfig) -> Result<World, WorldError> {

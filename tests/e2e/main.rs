@@ -13,6 +13,7 @@ mod ch4_ellipsoids;
 mod ch5_cases;
 mod determinism;
 mod handover;
+mod in_process;
 mod kill_child;
 mod late_process;
 mod live_tools;

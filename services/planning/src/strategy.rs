@@ -21,14 +21,20 @@ use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::{AvoidanceState, Event, Header, Stamped, State};
 use aviary_interfaces::scenario::{FieldError, Scenario, ScenarioError};
 use aviary_interfaces::topics::{Topic, Topics};
-use aviary_interfaces::zero_copy::ZeroCopySend;
+use aviary_interfaces::zero_copy::{PlainOldDataWithoutPadding, ZeroCopySend};
 use schemars::JsonSchema;
 use serde::de::DeserializeOwned;
 
 /// A message a strategy reads or publishes: a fixed-layout, stamped bus payload.
-pub trait Message: Stamped + ZeroCopySend + Copy + Debug + 'static {}
+pub trait Message:
+    Stamped + ZeroCopySend + PlainOldDataWithoutPadding + Copy + Debug + 'static
+{
+}
 
-impl<T: Stamped + ZeroCopySend + Copy + Debug + 'static> Message for T {}
+impl<T: Stamped + ZeroCopySend + PlainOldDataWithoutPadding + Copy + Debug + 'static> Message
+    for T
+{
+}
 
 /// What one step of one vehicle gets.
 #[derive(Debug, Clone, Copy)]
@@ -72,7 +78,7 @@ pub struct StrategyOutput<C> {
 }
 
 /// One navigation strategy, per vehicle (module doc).
-pub trait Strategy: Sized {
+pub trait Strategy: Sized + 'static {
     /// `[strategy] kind`.
     const KIND: &'static str;
     /// One line for `aviary check --list` and the schema.

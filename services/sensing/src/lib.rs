@@ -46,6 +46,7 @@ pub mod perceive;
 pub mod pipeline;
 pub mod pipelines;
 pub mod safe_direction;
+pub mod sensing_node;
 pub mod sensing_params;
 pub mod sensor_cloud;
 pub mod tangent_direction;
@@ -69,6 +70,7 @@ pub use obstacle_memory::{MemoryParams, ObstacleMemory};
 pub use perceive::{perceive, CloudInput, Perception, SensingState};
 pub use pipeline::{perception_message, FrameInput, Pipeline, PipelineOutput};
 pub use safe_direction::{goal_direction, safe_direction, SafeDirectionParams};
+pub use sensing_node::{SensingNode, SensingOutput};
 pub use sensing_params::{SensingParams, SensingParamsError};
 pub use sensor_cloud::to_world;
 pub use tangent_direction::{

@@ -1,17 +1,15 @@
 //! The sensing process: one perception pipeline per vehicle, of the kind `[sensing]`
-//! names ([`aviary_sensing::pipelines`]); for every cloud of every vehicle it steps the
-//! pipeline and publishes, stamped with the cloud's frame, first the pipeline's extra
+//! names ([`aviary_sensing::pipelines`]), in a [`SensingNode`] (no IPC; the in-process
+//! runner steps the same node); for every cloud of every vehicle it steps the pipeline
+//! and publishes, stamped with the cloud's frame, first the pipeline's extra
 //! message (`Obstacles` of the `ellipsoids` pipeline), then `Perception`, which the
 //! lockstep waits for. Blocks on the clouds' events; exits on the final clock.
 
 use anyhow::{ensure, Context, Result};
 use aviary_interfaces::bus::{exit_on_error, ProcessContext};
-use aviary_interfaces::math::Vec3;
-use aviary_interfaces::msgs::{frame_id, Header, State};
 use aviary_interfaces::roles::Role;
-use aviary_interfaces::schedule::InputQueue;
-use aviary_sensing::pipelines::{self, ELLIPSOIDS};
-use aviary_sensing::{perception_message, CloudInput, FrameInput};
+use aviary_sensing::pipelines::ELLIPSOIDS;
+use aviary_sensing::SensingNode;
 
 fn main() {
     exit_on_error("aviary-sensing", run());
@@ -21,11 +19,11 @@ fn run() -> Result<()> {
     let ctx = ProcessContext::start(Role::Sensing).context("sensing start-up")?;
     let t = &ctx.topics;
     let n = t.vehicles();
-    let mut pipelines = pipelines::build(&ctx.scenario).context("perception pipelines")?;
+    let mut node = SensingNode::new(&ctx.scenario).context("perception pipelines")?;
     ensure!(
-        pipelines.len() == n as usize,
+        node.vehicles() == n as usize,
         "{} pipelines for {n} vehicles",
-        pipelines.len()
+        node.vehicles()
     );
     let clock = ctx.bus.subscriber(&t.clock())?;
     let clouds = (0..n)
@@ -40,18 +38,11 @@ fn run() -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     // The `obstacles` rows exist only for the `ellipsoids` pipeline.
     let mut obstacles_out = (0..n)
-        .map(|v| match pipelines[v as usize].kind() {
-            ELLIPSOIDS => ctx.owned_publisher(&t.obstacles(v)),
+        .map(|v| match node.kind(v as usize) {
+            Some(ELLIPSOIDS) => ctx.owned_publisher(&t.obstacles(v)),
             _ => Ok(None),
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let goals: Vec<Vec3> = ctx
-        .scenario
-        .vehicles
-        .iter()
-        .map(|v| Vec3::from(v.goal))
-        .collect();
-    let mut latest: Vec<InputQueue<State>> = (0..n).map(|_| InputQueue::default()).collect();
 
     let mut points: Vec<[f32; 3]> = Vec::new();
     let inputs = clouds.iter().map(|c| c.listener()).collect();
@@ -64,7 +55,9 @@ fn run() -> Result<()> {
                 // States before each cloud: every state up to a cloud's frame was sent
                 // before that cloud, so draining right before receiving the cloud has
                 // them all — even when more clouds arrived while one was processed.
-                states[v].drain(|s| latest[v].push(s.header.frame, s))?;
+                let mut pushed = Ok(());
+                states[v].drain(|s| pushed = pushed.and(node.push_state(v, s)))?;
+                pushed?;
                 let mut header = None;
                 let got = clouds[v].receive_with(|h, pts| {
                     points.clear();
@@ -74,31 +67,13 @@ fn run() -> Result<()> {
                 let Some(h) = header.filter(|_| got) else {
                     break;
                 };
-                let frame = h.header.frame;
-                let (position, velocity, attitude) = match latest[v].latest_until(frame) {
-                    Some(s) => (s.position(), s.velocity(), Some(s.attitude())),
-                    None => (Vec3::from(h.sensor_position), Vec3::zeros(), None),
-                };
-                let out = pipelines[v].process(&FrameInput {
-                    cloud: CloudInput {
-                        points: &points,
-                        sensor_pose: h.sensor_pose(),
-                        vehicle_position: position,
-                        vehicle_velocity: velocity,
-                        goal: goals[v],
-                        stamp: h.header.stamp_ns as f64 * 1e-9,
-                    },
-                    attitude,
-                });
-                let header = Header::new(v as u32, frame, h.header.stamp_ns, frame_id::WORLD);
+                let out = node.process(v, &h, &points)?;
                 // Obstacles first: the lockstep moves on once Perception has arrived.
-                if let (Some(publisher), Some(mut msg)) = (obstacles_out[v].as_mut(), out.obstacles)
-                {
-                    msg.header = header;
+                if let (Some(publisher), Some(msg)) = (obstacles_out[v].as_mut(), out.obstacles) {
                     publisher.publish(msg)?;
                 }
                 if let Some(publisher) = perception_out[v].as_mut() {
-                    publisher.publish(perception_message(&out.perception, header))?;
+                    publisher.publish(out.perception)?;
                 }
             }
         }

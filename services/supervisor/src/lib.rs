@@ -3,6 +3,7 @@
 
 pub mod attach;
 pub mod group;
+pub mod in_process;
 pub mod manifest;
 pub mod recording;
 pub mod replay;

@@ -3,44 +3,16 @@
 
 use std::time::Duration;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use aviary_interfaces::bus::{WaitOutcome, Waiter};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::Scenario;
-use aviary_interfaces::schedule::Schedule;
 use aviary_interfaces::topics::Topics;
 use aviary_sim::lockstep::{Progress, Who};
-use aviary_sim::scene::world_from_config;
-use aviary_sim::sensors::SensorFactory;
-use aviary_sim::vehicle::SimVehicle;
-use aviary_sim::world::World;
+pub use aviary_sim::scene::Sim;
 
 /// How long the supervisor may take to start the run.
 const START_TIMEOUT: Duration = Duration::from_secs(120);
-
-/// What is simulated: the schedule, the world and the vehicles.
-pub struct Sim {
-    pub schedule: Schedule,
-    pub world: World,
-    pub vehicles: Vec<SimVehicle>,
-}
-
-impl Sim {
-    /// The world and the vehicles of `sc`, hovering at their starts.
-    pub fn new(sc: &Scenario) -> Result<Sim> {
-        let schedule = Schedule::new(sc);
-        let world = world_from_config(&sc.world).context("building the world")?;
-        let mut factory = SensorFactory::default();
-        let vehicles = (0..sc.vehicles.len())
-            .map(|i| SimVehicle::new(i as u32, sc, &world, &mut factory))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(Sim {
-            schedule,
-            world,
-            vehicles,
-        })
-    }
-}
 
 /// Blocks until the supervisor's go; `false` when termination was requested first.
 pub fn wait_for_start(start: &Waiter<'_>) -> Result<bool> {
