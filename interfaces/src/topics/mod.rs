@@ -21,19 +21,25 @@ use crate::msgs::{
 };
 use crate::scenario::Scenario;
 
-/// A validated run namespace: 1–40 characters of `[a-z0-9_-]`.
+/// Longest run name [characters]. iceoryx2's resources of a run carry the name twice
+/// (the root `/tmp/aviary/<run>/` and the prefix `aviary_<run>_` of every service file),
+/// and its event sockets must fit a 108-byte Unix socket path: 25 characters still
+/// start a run, 26 fail with `ResourceCreationFailed` (measured 2026-12-19); one spare.
+pub const MAX_RUN_NAME: usize = 24;
+
+/// A validated run namespace: 1–[`MAX_RUN_NAME`] characters of `[a-z0-9_-]`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct RunName(String);
 
 /// An invalid run name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("invalid run name `{0}`: use 1–40 characters of [a-z0-9_-]")]
+#[error("invalid run name `{0}`: use 1–24 characters of [a-z0-9_-]")]
 pub struct RunNameError(pub String);
 
 impl RunName {
     pub fn new(name: &str) -> Result<Self, RunNameError> {
         let ok = !name.is_empty()
-            && name.len() <= 40
+            && name.len() <= MAX_RUN_NAME
             && name
                 .bytes()
                 .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-');
@@ -521,5 +527,26 @@ impl Topics {
     /// Period (frames) of a vehicle's camera.
     pub fn camera_period(&self, v: u32) -> u64 {
         self.camera_periods.get(v as usize).copied().unwrap_or(1)
+    }
+}
+
+#[cfg(test)]
+mod run_name_tests {
+    use super::*;
+
+    #[test]
+    fn run_names_are_bounded_by_the_socket_path() {
+        let longest = "a".repeat(MAX_RUN_NAME);
+        assert_eq!(
+            RunName::new(&longest).map(|r| r.as_str().len()),
+            Ok(MAX_RUN_NAME)
+        );
+        let long = "a".repeat(MAX_RUN_NAME + 1);
+        let err = RunName::new(&long).expect_err("too long");
+        assert!(err.to_string().contains("1–24 characters"), "{err}");
+        assert!(err.to_string().contains(&long));
+        for bad in ["", "Upper", "a b", "a/b", "ä"] {
+            assert!(RunName::new(bad).is_err(), "{bad:?}");
+        }
     }
 }

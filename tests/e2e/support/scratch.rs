@@ -18,7 +18,8 @@ pub struct Scratch {
 }
 
 impl Scratch {
-    /// `tag` names the test: `[a-z0-9-]`, short enough for a 40-character run name.
+    /// `tag` names the test: `[a-z0-9-]`, at most 12 characters, so `e2e-<tag>-<pid>` fits
+    /// the 24-character run name with a 7-digit pid.
     pub fn new(tag: &str) -> Scratch {
         let pid = std::process::id();
         let run = format!("e2e-{tag}-{pid}");
