@@ -11,6 +11,7 @@ mod attach;
 mod bad_scenarios;
 mod ch4_ellipsoids;
 mod ch5_cases;
+mod ch5_flank;
 mod determinism;
 mod handover;
 mod in_process;
