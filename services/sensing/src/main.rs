@@ -52,12 +52,6 @@ fn run() -> Result<()> {
                 continue;
             }
             loop {
-                // States before each cloud: every state up to a cloud's frame was sent
-                // before that cloud, so draining right before receiving the cloud has
-                // them all — even when more clouds arrived while one was processed.
-                let mut pushed = Ok(());
-                states[v].drain(|s| pushed = pushed.and(node.push_state(v, s)))?;
-                pushed?;
                 let mut header = None;
                 let got = clouds[v].receive_with(|h, pts| {
                     points.clear();
@@ -67,6 +61,13 @@ fn run() -> Result<()> {
                 let Some(h) = header.filter(|_| got) else {
                     break;
                 };
+                // States after the cloud: the sim publishes every state up to a cloud's
+                // frame before that cloud, so once the cloud is in, so are they. (Draining
+                // before receiving raced: a state and its cloud published between the two
+                // steps gave the cloud the previous state.)
+                let mut pushed = Ok(());
+                states[v].drain(|s| pushed = pushed.and(node.push_state(v, s)))?;
+                pushed?;
                 let out = node.process(v, &h, &points)?;
                 // Obstacles first: the lockstep moves on once Perception has arrived.
                 if let (Some(publisher), Some(msg)) = (obstacles_out[v].as_mut(), out.obstacles) {

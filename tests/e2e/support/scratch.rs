@@ -9,7 +9,8 @@ use aviary_interfaces::topics::RunName;
 /// One test's run name and files. The directory is removed when a test passes and kept
 /// (for inspection) when it fails.
 pub struct Scratch {
-    /// `e2e-<tag>-<pid>`: unique per test and per test process.
+    /// `e<pid>-<n>-<tag>` (truncated to 20 characters): unique per test and per test
+    /// process.
     pub run: String,
     /// `<temp>/aviary-e2e-<pid>/<tag>/`.
     pub dir: PathBuf,
@@ -18,11 +19,17 @@ pub struct Scratch {
 }
 
 impl Scratch {
-    /// `tag` names the test: `[a-z0-9-]`, at most 12 characters, so `e2e-<tag>-<pid>` fits
-    /// the 24-character run name with a 7-digit pid.
+    /// `tag` names the test (`[a-z0-9-]`); the run name is `e<pid>-<n>-<tag>` (`n` counts
+    /// the scratches of this process, so truncating it to 20 characters, which leaves a
+    /// test 4 for a suffix of its own, never makes two tests share a run).
     pub fn new(tag: &str) -> Scratch {
+        static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let pid = std::process::id();
-        let run = format!("e2e-{tag}-{pid}");
+        let mut run = format!("e{pid}-{n}-{tag}");
+        // Room for a test's own `-<x>` suffix (a replay's run, a second recording).
+        run.truncate(aviary_interfaces::topics::MAX_RUN_NAME - 4);
+        let run = run.trim_end_matches('-').to_string();
         RunName::new(&run).unwrap_or_else(|e| panic!("test tag `{tag}`: {e}"));
         let dir = std::env::temp_dir()
             .join(format!("aviary-e2e-{pid}"))
