@@ -2,7 +2,8 @@
 """Decodes an Aviary recording with the official `mcap` + `mcap-ros2-support` readers
 (what Foxglove's ROS 2 decoding is built on) and checks what a foreign reader sees:
 every channel's ros2msg schema parses, every message decodes, headers are sane, states
-and clouds have plausible contents. Exits non-zero with a message on any problem.
+and clouds have plausible contents. Exits non-zero with a message on any problem. The
+`/foxglove/...` channels (protobuf, well-known schemas) are check_foxglove.py's.
 
 usage: check_mcap.py FILE.mcap
 """
@@ -29,13 +30,19 @@ def main(path):
         summary = reader.get_summary()
         if summary is None:
             fail("no summary section (file not finished)")
+        raw = [c.topic for c in summary.channels.values() if not c.topic.startswith("/foxglove/")]
         for ch in summary.channels.values():
+            if ch.topic.startswith("/foxglove/"):
+                continue
             schema = summary.schemas[ch.schema_id]
             if schema.encoding != "ros2msg" or ch.message_encoding != "cdr":
                 fail(f"{ch.topic}: schema {schema.encoding}/{ch.message_encoding}")
             if "aviary.layout_hash" not in ch.metadata:
                 fail(f"{ch.topic}: no layout hash in channel metadata")
-        for schema, channel, message, msg in reader.iter_decoded_messages():
+            # The ros2 profile's required channel metadata.
+            if "history:" not in ch.metadata.get("offered_qos_profiles", ""):
+                fail(f"{ch.topic}: no offered_qos_profiles in channel metadata")
+        for schema, channel, message, msg in reader.iter_decoded_messages(topics=raw):
             topic = channel.topic
             counts[topic] += 1
             h = msg.header

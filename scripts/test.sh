@@ -15,9 +15,27 @@ if [ ! -x "$venv/bin/python" ]; then
     python3 -m venv "$venv"
 fi
 "$venv/bin/pip" install --quiet --disable-pip-version-check \
-    "iceoryx2==0.10.0" "mcap==1.6.0" "mcap-ros2-support==0.6.0"
+    "iceoryx2==0.10.0" "mcap==1.6.0" "mcap-ros2-support==0.6.0" \
+    "mcap-protobuf-support==0.6.0" "protobuf==7.37.0"
 export AVIARY_PYTHON="$PWD/$venv/bin/python"
 export PYTHON="$AVIARY_PYTHON"
+
+# Browser-side checks (tests/node: the report page in headless Chromium, live-view
+# clients): Node packages from the committed lock, and Debian's Chromium.
+lock_sum=$(sha256sum tests/node/package-lock.json | cut -d' ' -f1)
+if [ ! -d tests/node/node_modules ] \
+    || [ "$(cat tests/node/node_modules/.aviary-lock-sha256 2>/dev/null)" != "$lock_sum" ]; then
+    npm ci --prefix tests/node --no-audit --no-fund
+    echo "$lock_sum" > tests/node/node_modules/.aviary-lock-sha256
+fi
+if [ ! -x /usr/bin/chromium ]; then
+    if [ "$(id -u)" = 0 ]; then
+        apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+    else
+        echo "scripts/test.sh: Chromium is missing: run \`sudo apt-get install -y chromium\`" >&2
+        exit 1
+    fi
+fi
 
 cargo build --release --workspace --bins
 cargo test --release --workspace
@@ -25,3 +43,5 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 ./target/release/aviary run --run "pycheck-$$" --record "$work/default.mcap"
 "$venv/bin/python" scripts/check_mcap.py "$work/default.mcap"
+"$venv/bin/python" scripts/check_foxglove.py "$work/default.mcap"
+./target/release/aviary report "$work/default.mcap" --out "$work/report"

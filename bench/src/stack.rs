@@ -88,11 +88,17 @@ fn aviary_exe() -> Result<PathBuf> {
 
 /// Runs `aviary run scenario` in its own namespace, recording to `record`.
 pub fn run_once(scenario: &Path, run: &str, record: &Path) -> Result<RunRecord> {
+    run_with(scenario, run, record, &[])
+}
+
+/// [`run_once`] with extra `aviary run` arguments (`--no-foxglove`).
+pub fn run_with(scenario: &Path, run: &str, record: &Path, extra: &[&str]) -> Result<RunRecord> {
     let status = Command::new(aviary_exe()?)
         .arg("run")
         .arg(scenario)
         .args(["--run", run, "--record"])
         .arg(record)
+        .args(extra)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -116,6 +122,10 @@ pub fn read_record(path: &Path) -> Result<RunRecord> {
     let hsize = std::mem::size_of::<Header>();
     for m in mcap::MessageStream::new(&data).context("not an MCAP file")? {
         let m = m.context("bad MCAP record")?;
+        // Only Aviary's raw channels (the Foxglove ones carry protobuf, no Header).
+        if aviary_interfaces::topics::parse_relative(&m.channel.topic).is_none() {
+            continue;
+        }
         let topic = m.channel.topic.clone();
         let body = m.data.get(4..).unwrap_or_default();
         *bytes.entry(topic.clone()).or_default() += body.len() as u64;
@@ -204,6 +214,14 @@ pub struct RtfArgs {
     /// One run: a smoke test of the harness.
     #[arg(long)]
     pub quick: bool,
+    /// The recorder's cost of its Foxglove channels: alternate runs with them (the
+    /// default) and with `--no-foxglove`, `--runs` of each, and compare the medians.
+    #[arg(long, conflicts_with = "view_ab")]
+    pub foxglove_ab: bool,
+    /// The live view's cost with no client connected: alternate runs with `--view`
+    /// (on a free port) and without, `--runs` of each, and compare the medians.
+    #[arg(long)]
+    pub view_ab: bool,
 }
 
 /// `aviary-bench recorder` arguments.
@@ -216,8 +234,97 @@ pub struct RecorderArgs {
 
 pub fn run_rtf(a: &RtfArgs) -> Result<()> {
     let runs = if a.quick { 1 } else { a.runs.max(1) };
-    print_rtf(&rtf(runs)?);
+    if a.foxglove_ab {
+        let (with, without) = rtf_foxglove_ab(runs)?;
+        print_foxglove_ab(&with, &without);
+    } else if a.view_ab {
+        let (with, without) = rtf_ab(runs, "view", &["--view", "127.0.0.1:0"], &[])?;
+        print_ab(
+            ("with --view, no client", &with),
+            ("without --view", &without),
+        );
+    } else {
+        print_rtf(&rtf(runs)?);
+    }
     Ok(())
+}
+
+/// `rtf --foxglove-ab`: `runs` pairs of runs of the default scenario, alternating
+/// with the Foxglove channels and without (`--no-foxglove`) so both see the same
+/// machine noise. Returns (with, without).
+pub fn rtf_foxglove_ab(runs: usize) -> Result<(Vec<RunRecord>, Vec<RunRecord>)> {
+    rtf_ab(runs, "fox", &[], &["--no-foxglove"])
+}
+
+/// `runs` pairs of runs of the default scenario, alternating the extra `aviary run`
+/// arguments `a` and `b` (and which goes first) so both see the same machine noise.
+/// Returns (a, b).
+pub fn rtf_ab(
+    runs: usize,
+    tag: &str,
+    a: &[&str],
+    b: &[&str],
+) -> Result<(Vec<RunRecord>, Vec<RunRecord>)> {
+    let scratch = Scratch::new(&format!("rtf-{tag}"))?;
+    let scenario = default_scenario()?;
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    for i in 0..runs {
+        // Alternate which goes first, so neither always runs on a warmer cache.
+        let order: [bool; 2] = if i % 2 == 0 {
+            [true, false]
+        } else {
+            [false, true]
+        };
+        for first in order {
+            let side = if first { "a" } else { "b" };
+            let record = scratch.0.join(format!("rtf-{tag}-{side}-{i}.mcap"));
+            let run = format!("bench-{}-{side}{i}", std::process::id());
+            let extra = if first { a } else { b };
+            let r = run_with(&scenario, &run, &record, extra)?;
+            if r.gaps != 0 {
+                bail!(
+                    "run {i} ({tag}, {extra:?}): {} sequence gaps in the recording",
+                    r.gaps
+                );
+            }
+            if first {
+                with.push(r)
+            } else {
+                without.push(r)
+            }
+        }
+    }
+    Ok((with, without))
+}
+
+pub fn print_foxglove_ab(with: &[RunRecord], without: &[RunRecord]) {
+    print_ab(("with Foxglove channels", with), ("--no-foxglove", without));
+}
+
+/// Both sides of an A/B comparison and the ratio of their median real-time factors.
+pub fn print_ab((a_name, with): (&str, &[RunRecord]), (b_name, without): (&str, &[RunRecord])) {
+    let line = |name: &str, rs: &[RunRecord]| {
+        let rtf = Spread::of(&rs.iter().map(RunRecord::rtf).collect::<Vec<_>>());
+        let wait = Spread::of(
+            &rs.iter()
+                .map(|r| r.stats.wait_ns as f64 / r.stats.frames.max(1) as f64 / 1e3)
+                .collect::<Vec<_>>(),
+        );
+        let mb = Spread::of(
+            &rs.iter()
+                .map(|r| r.file_bytes as f64 / 1e6)
+                .collect::<Vec<_>>(),
+        );
+        println!(
+            "  {name:<26} real-time factor median {:.1}x (min {:.1}x, max {:.1}x, {} runs); sim lockstep wait {:.1} µs/frame; MCAP {:.1} MB",
+            rtf.median, rtf.min, rtf.max, rtf.n, wait.median, mb.median
+        );
+        rtf.median
+    };
+    println!("default scenario, whole group + recording, alternating runs:");
+    let a = line(a_name, with);
+    let b = line(b_name, without);
+    println!("  ratio of medians ({a_name} / {b_name}): {:.3}", a / b);
 }
 
 /// Camera configurations of the recorder benchmark, in growing data rate.

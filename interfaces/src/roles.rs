@@ -14,16 +14,22 @@ pub enum Role {
     Control,
     /// MCAP recorder.
     Recorder,
+    /// Live view (`--view`): serves the run's topics over the Foxglove WebSocket
+    /// protocol. An observer, never a lockstep participant: it publishes nothing the
+    /// sim waits for.
+    View,
 }
 
 impl Role {
-    /// Every role, in lockstep chain order (the order late processes are blamed in).
-    pub const ALL: [Role; 5] = [
+    /// Every role: the lockstep chain in its order (the order late processes are
+    /// blamed in), then the observers.
+    pub const ALL: [Role; 6] = [
         Role::Sim,
         Role::Sensing,
         Role::Planning,
         Role::Control,
         Role::Recorder,
+        Role::View,
     ];
 
     pub fn name(self) -> &'static str {
@@ -33,6 +39,7 @@ impl Role {
             Role::Planning => "planning",
             Role::Control => "control",
             Role::Recorder => "recorder",
+            Role::View => "view",
         }
     }
 
@@ -44,6 +51,7 @@ impl Role {
             Role::Planning => 2,
             Role::Control => 3,
             Role::Recorder => 4,
+            Role::View => 5,
         }
     }
 
@@ -55,6 +63,7 @@ impl Role {
             Role::Planning => "aviary-planning",
             Role::Control => "aviary-control",
             Role::Recorder => "aviary-recorder",
+            Role::View => "aviary-view",
         }
     }
 

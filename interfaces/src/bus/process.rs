@@ -13,18 +13,20 @@ use crate::scenario::Scenario;
 use crate::topics::{RunName, Topic, Topics};
 
 /// Arguments the supervisor passes to every role process:
-/// `--run NAME --scenario PATH [--output PATH]`.
+/// `--run NAME --scenario PATH [--output PATH] [--no-foxglove]`.
 #[derive(Debug, Clone)]
 pub struct ProcessArgs {
     pub run: RunName,
     pub scenario_path: PathBuf,
     /// `--output PATH` (the recorder's file).
     pub output: Option<PathBuf>,
+    /// `--no-foxglove`: the recorder writes only the raw Aviary channels.
+    pub no_foxglove: bool,
 }
 
 /// Bad command line of a role process.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("{0}\nusage: <role> --run NAME --scenario PATH [--output PATH]")]
+#[error("{0}\nusage: <role> --run NAME --scenario PATH [--output PATH] [--no-foxglove]")]
 pub struct ArgsError(String);
 
 impl ProcessArgs {
@@ -37,6 +39,7 @@ impl ProcessArgs {
         let mut run = None;
         let mut scenario = None;
         let mut output = None;
+        let mut no_foxglove = false;
         let mut it = args.into_iter();
         while let Some(a) = it.next() {
             let mut value = || {
@@ -49,6 +52,7 @@ impl ProcessArgs {
                 }
                 "--scenario" => scenario = Some(PathBuf::from(value()?)),
                 "--output" => output = Some(PathBuf::from(value()?)),
+                "--no-foxglove" => no_foxglove = true,
                 other => return Err(ArgsError(format!("unknown argument `{other}`"))),
             }
         }
@@ -56,6 +60,7 @@ impl ProcessArgs {
             run: run.ok_or_else(|| ArgsError("missing --run".into()))?,
             scenario_path: scenario.ok_or_else(|| ArgsError("missing --scenario".into()))?,
             output,
+            no_foxglove,
         })
     }
 }

@@ -5,6 +5,10 @@
 //! CDR header followed by the raw, padding-free struct (for clouds: the header struct, a
 //! `u32` count and the points) — lossless, one copy, readable by Foxglove and the
 //! official `mcap` Python decoders. Sim time is the log time.
+//!
+//! Beside them (unless `--no-foxglove`), the recorder process writes Foxglove-native
+//! channels converted from the same messages by `aviary-foxglove` (protobuf, Foxglove's
+//! well-known schemas) through [`McapRecorder::add_encoded_channel`].
 
 pub mod encoding;
 pub mod sequence;
@@ -12,4 +16,4 @@ pub mod writer;
 
 pub use encoding::{cloud_schema_text, decode_cdr, encode_cdr, encode_cloud_cdr, CDR_HEADER};
 pub use sequence::{SequenceGap, SequenceTracker};
-pub use writer::{ChannelSpec, McapRecorder, RecorderError};
+pub use writer::{ChannelSpec, EncodedChannelSpec, McapRecorder, RecorderError};

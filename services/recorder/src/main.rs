@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
+use aviary_foxglove::FoxgloveConverter;
 use aviary_interfaces::bus::{
     exit_on_error, waitset, CloudSubscriber, ProcessContext, Subscriber, WaitOutcome, Waiter,
 };
@@ -19,7 +20,8 @@ use aviary_interfaces::topics::{AnyTopic, Cloud, TopicKind};
 use aviary_interfaces::with_message_type;
 use aviary_interfaces::zero_copy::PlainOldDataWithoutPadding;
 use aviary_recorder::{
-    cloud_schema_text, encode_cdr, encode_cloud_cdr, ChannelSpec, McapRecorder, SequenceTracker,
+    cloud_schema_text, encode_cdr, encode_cloud_cdr, ChannelSpec, EncodedChannelSpec, McapRecorder,
+    RecorderError, SequenceTracker, CDR_HEADER,
 };
 
 fn spec<T: Schema>(topic: &str) -> ChannelSpec {
@@ -38,12 +40,104 @@ struct Recorded<T: std::fmt::Debug + aviary_interfaces::zero_copy::ZeroCopySend 
     sub: Subscriber<T>,
     channel: u16,
     name: String,
+    kind: TopicKind,
+    vehicle: Option<u32>,
+}
+
+/// The Foxglove channels written beside the raw ones: the converter, the MCAP channel
+/// id of each of its outputs and their sequence counters.
+struct Foxglove {
+    conv: FoxgloveConverter,
+    channels: Vec<u16>,
+    seq: Vec<u32>,
+}
+
+impl Foxglove {
+    /// Adds the converter's channels (after every raw channel, so raw channel and
+    /// schema ids are the same as without them).
+    fn open(conv: FoxgloveConverter, mcap: &mut McapRecorder) -> Result<Self> {
+        let channels = conv
+            .channels()
+            .iter()
+            .map(|c| {
+                mcap.add_encoded_channel(&EncodedChannelSpec {
+                    topic: &c.topic,
+                    schema_name: &c.schema_name,
+                    schema_encoding: &c.schema_encoding,
+                    schema_data: &c.schema_data,
+                    message_encoding: &c.message_encoding,
+                })
+                .with_context(|| format!("adding Foxglove channel {}", c.topic))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let seq = vec![0; channels.len()];
+        Ok(Foxglove {
+            conv,
+            channels,
+            seq,
+        })
+    }
+
+    /// Converts one raw message (CDR bytes as written) and writes what it yields.
+    fn message(
+        &mut self,
+        mcap: &mut McapRecorder,
+        kind: TopicKind,
+        vehicle: Option<u32>,
+        log_time_ns: u64,
+        cdr: &[u8],
+    ) -> Result<(), RecorderError> {
+        let Foxglove {
+            conv,
+            channels,
+            seq,
+        } = self;
+        let payload = cdr.get(CDR_HEADER.len()..).unwrap_or_default();
+        conv.message(kind, vehicle, log_time_ns, payload, &mut |ch, t, data| {
+            write_fox(mcap, channels, seq, ch, t, data)
+        })
+    }
+
+    fn cloud(
+        &mut self,
+        mcap: &mut McapRecorder,
+        vehicle: u32,
+        header: &CloudHeader,
+        points: &[Point],
+    ) -> Result<(), RecorderError> {
+        let Foxglove {
+            conv,
+            channels,
+            seq,
+        } = self;
+        let t = header.header.stamp_ns;
+        conv.cloud(vehicle, t, header, points, &mut |ch, t, data| {
+            write_fox(mcap, channels, seq, ch, t, data)
+        })
+    }
+}
+
+fn write_fox(
+    mcap: &mut McapRecorder,
+    channels: &[u16],
+    seq: &mut [u32],
+    ch: usize,
+    t: u64,
+    data: &[u8],
+) -> Result<(), RecorderError> {
+    let (Some(&id), Some(s)) = (channels.get(ch), seq.get_mut(ch)) else {
+        return Ok(());
+    };
+    let n = *s;
+    *s = s.wrapping_add(1);
+    mcap.write(id, u64::from(n), t, data)
 }
 
 struct Sink {
     mcap: McapRecorder,
     seq: SequenceTracker,
     buf: Vec<u8>,
+    fox: Option<Foxglove>,
 }
 
 impl Sink {
@@ -56,6 +150,9 @@ impl Sink {
             self.seq.observe(r.channel, &r.name, origin, h.seq)?;
             encode_cdr(&msg, &mut self.buf);
             self.mcap.write(r.channel, h.seq, h.stamp_ns, &self.buf)?;
+            if let Some(fox) = &mut self.fox {
+                fox.message(&mut self.mcap, r.kind, r.vehicle, h.stamp_ns, &self.buf)?;
+            }
         }
         Ok(())
     }
@@ -81,6 +178,7 @@ struct RecordedCloud {
     sub: CloudSubscriber,
     channel: u16,
     name: String,
+    vehicle: Option<u32>,
 }
 
 impl Drain for RecordedCloud {
@@ -94,6 +192,9 @@ impl Drain for RecordedCloud {
                     encode_cloud_cdr(h, pts, &mut sink.buf);
                     sink.mcap
                         .write(self.channel, h.header.seq, h.header.stamp_ns, &sink.buf)?;
+                    if let (Some(fox), Some(v)) = (&mut sink.fox, self.vehicle) {
+                        fox.cloud(&mut sink.mcap, v, h, pts)?;
+                    }
                     Ok(())
                 })();
             })?;
@@ -127,7 +228,12 @@ fn open_any(
             ),
             layout_hash: topic.kind.spec().layout_hash(),
         })?;
-        Ok(Box::new(RecordedCloud { sub, channel, name: ct.channel.clone() }) as Box<dyn Drain>)
+        Ok(Box::new(RecordedCloud {
+            sub,
+            channel,
+            name: ct.channel.clone(),
+            vehicle: ct.vehicle,
+        }) as Box<dyn Drain>)
     })
 }
 
@@ -149,6 +255,8 @@ where
         sub,
         channel,
         name: topic.channel.clone(),
+        kind: topic.kind,
+        vehicle: topic.vehicle,
     })
 }
 
@@ -160,7 +268,14 @@ fn run() -> Result<()> {
         .clone()
         .context("the recorder needs --output PATH")?;
     let t = &ctx.topics;
-    let mut mcap = McapRecorder::create(&output)?;
+    let foxglove = !ctx.args.no_foxglove;
+    // The `ros2` profile requires every channel to be ros2msg/cdr: only without the
+    // Foxglove (protobuf) channels does the file claim it.
+    let mut mcap = if foxglove {
+        McapRecorder::create_with_profile(&output, "")?
+    } else {
+        McapRecorder::create(&output)?
+    };
 
     let mut meta = BTreeMap::new();
     meta.insert("run".to_string(), ctx.args.run.to_string());
@@ -192,6 +307,14 @@ fn run() -> Result<()> {
             None => run_level.push(drain),
         }
     }
+    let fox = if foxglove {
+        Some(Foxglove::open(
+            FoxgloveConverter::new(&ctx.scenario),
+            &mut mcap,
+        )?)
+    } else {
+        None
+    };
     let mut ack = ctx.bus.publisher(&t.recorder_ack())?;
     let mut fault = ctx.bus.publisher(&t.run_events())?;
 
@@ -203,6 +326,7 @@ fn run() -> Result<()> {
         mcap,
         seq: SequenceTracker::default(),
         buf: Vec::with_capacity(1 << 16),
+        fox,
     };
     let mut last_flush = Instant::now();
     let idle_timeout = Duration::from_secs_f64(ctx.scenario.lockstep.timeout_s.max(1.0) * 6.0);
@@ -232,6 +356,15 @@ fn run() -> Result<()> {
                 encode_cdr(&c, &mut sink.buf);
                 sink.mcap
                     .write(clock.channel, c.header.seq, c.header.stamp_ns, &sink.buf)?;
+                if let Some(fox) = &mut sink.fox {
+                    fox.message(
+                        &mut sink.mcap,
+                        TopicKind::Clock,
+                        None,
+                        c.header.stamp_ns,
+                        &sink.buf,
+                    )?;
+                }
                 latest = Some(c.header);
                 final_frame |= c.is_final();
             }

@@ -26,6 +26,27 @@ pub enum RecorderError {
     UnknownChannel(String),
 }
 
+/// The `offered_qos_profiles` channel metadata of the MCAP `ros2` profile (rosbag2's
+/// YAML): what an Aviary topic offers in ROS 2 terms — keep all (the recorder gets every
+/// message, checked by sequence numbers), reliable, volatile (no history for late
+/// subscribers), automatic liveliness, no deadline or lifespan (rosbag2's "infinite").
+pub const OFFERED_QOS_PROFILES: &str = "- history: 2
+  depth: 0
+  reliability: 1
+  durability: 2
+  deadline:
+    sec: 2147483647
+    nsec: 4294967295
+  lifespan:
+    sec: 2147483647
+    nsec: 4294967295
+  liveliness: 1
+  liveliness_lease_duration:
+    sec: 2147483647
+    nsec: 4294967295
+  avoid_ros_namespace_conventions: false
+";
+
 /// What a channel carries.
 #[derive(Debug, Clone)]
 pub struct ChannelSpec {
@@ -41,6 +62,19 @@ pub struct ChannelSpec {
     pub layout_hash: u64,
 }
 
+/// A channel that is not an Aviary topic: any schema and message encoding.
+#[derive(Debug, Clone, Copy)]
+pub struct EncodedChannelSpec<'a> {
+    pub topic: &'a str,
+    pub schema_name: &'a str,
+    /// MCAP schema encoding, e.g. `protobuf`.
+    pub schema_encoding: &'a str,
+    /// The schema (for `protobuf`: a binary `FileDescriptorSet`).
+    pub schema_data: &'a [u8],
+    /// MCAP message encoding, e.g. `protobuf`.
+    pub message_encoding: &'a str,
+}
+
 /// An MCAP file being written (zstd chunks).
 pub struct McapRecorder {
     writer: mcap::Writer<BufWriter<File>>,
@@ -51,8 +85,15 @@ pub struct McapRecorder {
 }
 
 impl McapRecorder {
-    /// Creates `path` (and its parent directory).
+    /// Creates `path` (and its parent directory) with the `ros2` profile: every channel
+    /// will be ros2msg/cdr.
     pub fn create(path: &Path) -> Result<Self, RecorderError> {
+        Self::create_with_profile(path, "ros2")
+    }
+
+    /// Creates `path` with MCAP profile `profile` (`""` when the file also carries
+    /// channels of other encodings, which the `ros2` profile does not allow).
+    pub fn create_with_profile(path: &Path, profile: &str) -> Result<Self, RecorderError> {
         if let Some(parent) = path.parent() {
             if !parent.as_os_str().is_empty() {
                 std::fs::create_dir_all(parent).map_err(|source| RecorderError::Create {
@@ -68,7 +109,7 @@ impl McapRecorder {
         let writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
             .chunk_size(Some(4 * 1024 * 1024))
-            .profile("ros2")
+            .profile(profile)
             .create(BufWriter::new(file))
             .map_err(|source| RecorderError::Mcap {
                 path: path.to_path_buf(),
@@ -102,11 +143,33 @@ impl McapRecorder {
             "aviary.layout_hash".to_string(),
             format!("{:016x}", spec.layout_hash),
         );
+        meta.insert(
+            "offered_qos_profiles".to_string(),
+            OFFERED_QOS_PROFILES.to_string(),
+        );
         let id = self
             .writer
             .add_channel(schema, &spec.topic, "cdr", &meta)
             .map_err(|e| self.err(e))?;
         self.channels.insert(spec.topic.clone(), id);
+        Ok(id)
+    }
+
+    /// Adds a channel with its own schema and message encodings (e.g. Foxglove's
+    /// `protobuf` schemas) and no Aviary metadata: it is not one of Aviary's topics.
+    pub fn add_encoded_channel(
+        &mut self,
+        spec: &EncodedChannelSpec<'_>,
+    ) -> Result<u16, RecorderError> {
+        let schema = self
+            .writer
+            .add_schema(spec.schema_name, spec.schema_encoding, spec.schema_data)
+            .map_err(|e| self.err(e))?;
+        let id = self
+            .writer
+            .add_channel(schema, spec.topic, spec.message_encoding, &BTreeMap::new())
+            .map_err(|e| self.err(e))?;
+        self.channels.insert(spec.topic.to_string(), id);
         Ok(id)
     }
 

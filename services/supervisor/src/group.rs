@@ -102,12 +102,14 @@ pub fn binary_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// How to start built-in `role`: `--run NAME --scenario PATH [--output PATH]`.
+/// How to start built-in `role`: `--run NAME --scenario PATH [--output PATH]
+/// [--no-foxglove]` (the last two for the recorder only).
 pub fn role_launch(
     role: Role,
     run: &RunName,
     scenario: &Path,
     output: &Path,
+    no_foxglove: bool,
 ) -> Result<Launch, SpawnError> {
     let exe = binary_dir().join(role.binary());
     if !exe.is_file() {
@@ -128,6 +130,9 @@ pub fn role_launch(
     if role == Role::Recorder {
         args.push("--output".into());
         args.push(output.display().to_string());
+        if no_foxglove {
+            args.push("--no-foxglove".into());
+        }
     }
     Ok(Launch {
         name: role.to_string(),

@@ -8,11 +8,13 @@ use std::process::ExitCode;
 use aviary_interfaces::topics::RunName;
 use aviary_supervisor::attach::with_attached;
 use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
+use aviary_supervisor::report::{report, ReportArgs};
 use aviary_supervisor::resim::{resim, ResimArgs};
 use aviary_supervisor::run::{run_scenario, RunRequest};
 use aviary_supervisor::scenario_check;
 use aviary_supervisor::scenario_schema::scenario_schema;
 use aviary_supervisor::topic::{topic, TopicCmd};
+use aviary_supervisor::view::{check_port, parse_view_addr};
 use clap::{Parser, Subcommand};
 
 /// Default scenario, relative to the repository root.
@@ -51,6 +53,13 @@ enum Cmd {
         /// the scenario's own).
         #[arg(long)]
         attach: Option<PathBuf>,
+        /// Record only the raw Aviary channels (no `/foxglove/...` channels).
+        #[arg(long)]
+        no_foxglove: bool,
+        /// Serve the run live over the Foxglove WebSocket protocol (default address
+        /// 127.0.0.1:8765; PORT, HOST:PORT or [IPv6]:PORT).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "")]
+        view: Option<String>,
     },
     /// Validate a scenario file without running it.
     Check { scenario: PathBuf },
@@ -62,6 +71,9 @@ enum Cmd {
     /// Re-run one service against a recording's inputs and diff its outputs with the
     /// recorded ones, frame by frame (exit 0: identical, 1: divergence, 2: bad input).
     Resim(ResimArgs),
+    /// Draw thesis-style figures (SVG, PNG) and an index.html from a recording alone
+    /// (exit 0: written, 1: could not draw or write, 2: bad recording).
+    Report(ReportArgs),
     /// Inspect the topics of live runs.
     Topic {
         #[command(subcommand)]
@@ -122,6 +134,27 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         },
+        Cmd::Report(args) => match report(&args) {
+            Ok(done) => {
+                println!(
+                    "report: {} figure(s) in {} (read {:.2} s, drew {:.2} s); open {}",
+                    done.figures.len(),
+                    done.dir.display(),
+                    done.read_s,
+                    done.draw_s,
+                    done.index.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Err(e) if e.is_bad_input() => {
+                eprintln!("aviary report: {e}");
+                ExitCode::from(2)
+            }
+            Err(e) => {
+                eprintln!("aviary report: error: {e}");
+                ExitCode::from(1)
+            }
+        },
         Cmd::Resim(args) => match resim(&args) {
             Ok(report) => {
                 out(format_args!("{report}"));
@@ -169,7 +202,16 @@ fn main() -> ExitCode {
             realtime,
             record,
             attach,
+            no_foxglove,
+            view,
         } => {
+            let view = match view.as_deref().map(view_address).transpose() {
+                Ok(v) => v,
+                Err(e) => {
+                    eprintln!("aviary: {e}");
+                    return ExitCode::from(2);
+                }
+            };
             let path = scenario.unwrap_or_else(default_scenario);
             let mut scenario = match scenario_check::load(&path) {
                 Ok(s) => s,
@@ -206,6 +248,8 @@ fn main() -> ExitCode {
                 scenario: &scenario,
                 run: &run,
                 output: &output,
+                no_foxglove,
+                view,
             };
             match run_scenario(&req) {
                 Ok(true) => ExitCode::SUCCESS,
@@ -217,6 +261,13 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// A `--view` value, checked to be an address whose port is free.
+fn view_address(text: &str) -> Result<std::net::SocketAddr, String> {
+    let addr = parse_view_addr(text).map_err(|e| e.to_string())?;
+    check_port(addr).map_err(|e| e.to_string())?;
+    Ok(addr)
 }
 
 /// Writes to stdout; a closed pipe (`| head`) is not an error of ours.

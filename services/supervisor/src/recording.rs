@@ -237,7 +237,7 @@ pub enum RecordingOpenError {
     NoMetadata { path: PathBuf },
 }
 
-/// A recording read into memory with its [`RUN_METADATA`], before any scenario is
+/// A recording mapped into memory with its [`RUN_METADATA`], before any scenario is
 /// chosen: for tools that may run another scenario than the recorded one (`aviary
 /// resim --scenario`) and check each channel themselves. Its messages stream in file
 /// order from [`RecordingFile::messages`].
@@ -246,16 +246,30 @@ pub struct RecordingFile {
     pub path: PathBuf,
     /// The [`RUN_METADATA`] record (run, seed, scenario_toml, …).
     pub meta: BTreeMap<String, String>,
-    bytes: Vec<u8>,
+    /// The file, memory-mapped: pages are read on demand and may be dropped again, so a
+    /// recording larger than memory streams.
+    bytes: memmap2::Mmap,
 }
 
 impl RecordingFile {
-    /// Reads `path` and finds its [`RUN_METADATA`] record.
+    /// Maps `path` and finds its [`RUN_METADATA`] record.
     pub fn open(path: &Path) -> Result<RecordingFile, RecordingOpenError> {
-        let bytes = std::fs::read(path).map_err(|source| RecordingOpenError::Read {
+        let read_err = |source| RecordingOpenError::Read {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let file = std::fs::File::open(path).map_err(read_err)?;
+        if file.metadata().map_err(read_err)?.is_dir() {
+            return Err(read_err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "is a directory",
+            )));
+        }
+        // SAFETY: the map is read-only and private to this process. Recordings are
+        // written once, by the recorder, before they are read; a file truncated by
+        // another process while mapped would fault (SIGBUS), which is the usual
+        // contract of reading a file by mmap.
+        let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
         let meta = run_metadata(&bytes)
             .map_err(|source| RecordingOpenError::Mcap {
                 path: path.to_path_buf(),
@@ -269,6 +283,11 @@ impl RecordingFile {
             meta,
             bytes,
         })
+    }
+
+    /// The whole file, as mapped.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 
     /// Every message of the recording, in file order (the order the recorder wrote

@@ -5,6 +5,7 @@
 //! tables); lockstep participants among them receive every message.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -22,6 +23,8 @@ use crate::group::{describe_exit, exit_event_name, process_launch, Group, Member
 use crate::manifest::RunManifest;
 use crate::recording::{RecordedMessage, Recording};
 use crate::run::{stop_group, write_run_scenario, Abort};
+use crate::view::{check_port, parse_view_addr, view_launch};
+use aviary_interfaces::roles::Role;
 
 /// `aviary replay` arguments.
 #[derive(Debug, clap::Args)]
@@ -52,6 +55,10 @@ pub struct ReplayArgs {
     /// Custom processes to attach: a TOML file of `[[process]]` tables.
     #[arg(long)]
     pub attach: Option<PathBuf>,
+    /// Serve the replay over the Foxglove WebSocket protocol (default address
+    /// 127.0.0.1:8765; PORT, HOST:PORT or [IPv6]:PORT).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "")]
+    pub view: Option<String>,
 }
 
 /// What a replay did.
@@ -211,6 +218,14 @@ pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
             return Err(bad(format!("--end {e} s is not after --start {s} s")));
         }
     }
+    let view = match &args.view {
+        Some(text) => {
+            let addr = parse_view_addr(text).map_err(|e| bad(e.to_string()))?;
+            check_port(addr).map_err(|e| bad(e.to_string()))?;
+            Some(addr)
+        }
+        None => None,
+    };
     let keep = selector(&args.topics)?;
     let rec = Recording::load(&args.file, keep).map_err(|e| bad(e.to_string()))?;
     let mut scenario = rec.scenario.clone();
@@ -252,7 +267,7 @@ pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
         None => generated_replay_name(),
     };
     remove_run_resources(&run);
-    let result = play(args, &rec, &scenario, &run, &messages);
+    let result = play(args, &rec, &scenario, &run, &messages, view);
     remove_run_resources(&run);
     result
 }
@@ -275,6 +290,7 @@ fn play(
     scenario: &Scenario,
     run: &RunName,
     messages: &[&RecordedMessage],
+    view: Option<SocketAddr>,
 ) -> Result<ReplayOutcome> {
     let topics = Topics::new(run, scenario);
     let bus = Bus::open(run, "replay").context("opening the run's bus")?;
@@ -313,6 +329,16 @@ fn play(
     for (i, p) in scenario.processes.iter().enumerate() {
         let pid = group.spawn(process_launch(p, i, run, &scenario_path)?)?;
         eprintln!("aviary: spawned process `{}` (pid {pid})", p.name);
+    }
+    if let Some(addr) = view {
+        // Paced replays are followed frame by frame; `--max` outruns any viewer.
+        let mut launch = view_launch(run, &scenario_path, addr, !args.max)?;
+        if args.repeat {
+            // The final clock comes round again: keep serving until stopped.
+            launch.args.push("--keep-serving".into());
+        }
+        let pid = group.spawn(launch)?;
+        eprintln!("aviary: spawned view (pid {pid})");
     }
     let mut acked: Vec<Option<u64>> = vec![None; names.len()];
     let timeout = Duration::from_secs_f64(scenario.lockstep.timeout_s);
@@ -358,12 +384,15 @@ fn play(
         }
     };
 
-    let ids: Vec<(u64, String)> = scenario
+    let mut ids: Vec<(u64, String)> = scenario
         .processes
         .iter()
         .enumerate()
         .map(|(i, p)| (PROCESS_ID_BASE + i as u64, p.name.clone()))
         .collect();
+    if view.is_some() {
+        ids.push((Role::View.id() as u64, "view".to_string()));
+    }
     let mut abort = wait_for(
         &|ready: &BTreeSet<u64>, _: &[Option<u64>]| {
             let missing: Vec<&str> = ids

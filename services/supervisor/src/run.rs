@@ -4,6 +4,7 @@
 
 use std::collections::BTreeSet;
 use std::io::IsTerminal;
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -21,6 +22,7 @@ use crate::group::{
 };
 use crate::manifest::RunManifest;
 use crate::summary::{summarize, RunSummary};
+use crate::view::view_launch;
 
 /// Built-in roles in start order (the sim last: it waits for the start signal); a run
 /// spawns those its scenario needs ([`group_roles`]).
@@ -70,6 +72,10 @@ pub struct RunRequest<'a> {
     pub scenario: &'a Scenario,
     pub run: &'a RunName,
     pub output: &'a Path,
+    /// Record only the raw Aviary channels, without the Foxglove ones.
+    pub no_foxglove: bool,
+    /// Serve the live view on this address (`--view`).
+    pub view: Option<SocketAddr>,
 }
 
 /// Runs the group, cleans up, prints the summary; true when the run succeeded.
@@ -141,9 +147,26 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         req.source.display()
     );
     let mut group = Group::new(run);
-    let roles = group_roles(&topics);
-    for role in roles.iter().copied() {
-        let pid = group.spawn(role_launch(role, run, &scenario_path, req.output)?)?;
+    let mut roles = group_roles(&topics);
+    if let Some(addr) = req.view {
+        // Before the roles: its subscribers exist before anything is published.
+        let pid = group.spawn(view_launch(
+            run,
+            &scenario_path,
+            addr,
+            scenario.sim.realtime,
+        )?)?;
+        eprintln!("aviary: spawned view (pid {pid})");
+        roles.push(Role::View);
+    }
+    for role in roles.iter().copied().filter(|r| *r != Role::View) {
+        let pid = group.spawn(role_launch(
+            role,
+            run,
+            &scenario_path,
+            req.output,
+            req.no_foxglove,
+        )?)?;
         eprintln!("aviary: spawned {role} (pid {pid})");
     }
 
@@ -450,11 +473,10 @@ fn print_summary(s: &RunSummary, scenario: &Scenario, output: &Path) {
     for f in &s.faults {
         println!("  fault: {f}");
     }
-    let total: u64 = s.channel_counts.values().sum();
+    let (channels, messages) = s.aviary_channels();
+    let (fox_channels, fox_messages) = s.other_channels();
     println!(
-        "  recording: {} ({} messages, {} channels)",
+        "  recording: {} ({messages} messages on {channels} Aviary channels; {fox_messages} on {fox_channels} Foxglove channels)",
         output.display(),
-        total,
-        s.channel_counts.len()
     );
 }

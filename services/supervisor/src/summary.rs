@@ -6,6 +6,7 @@ use std::path::Path;
 
 use aviary_interfaces::msgs::{event_kind, Event, RunStats, State, STATUS_COLLIDING};
 use aviary_interfaces::scenario::Scenario;
+use aviary_interfaces::topics::{parse_relative, TopicKind};
 use aviary_recorder::decode_cdr;
 
 /// Reading a recording failed.
@@ -44,7 +45,10 @@ pub struct VehicleSummary {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     pub vehicles: Vec<VehicleSummary>,
-    /// Messages per channel.
+    /// Messages per channel, every channel of the file (those that recorded nothing
+    /// too): Aviary's topics and others (the `/foxglove/...` ones); see
+    /// [`aviary_channels`](Self::aviary_channels) and
+    /// [`other_channels`](Self::other_channels).
     pub channel_counts: BTreeMap<String, u64>,
     pub stats: Option<RunStats>,
     /// Fault events (non-fatal ones, e.g. rejected commands, included).
@@ -52,6 +56,24 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
+    /// `(channels, messages)` of the raw Aviary channels (rows of the topic table).
+    pub fn aviary_channels(&self) -> (usize, u64) {
+        self.count(true)
+    }
+
+    /// `(channels, messages)` of the channels that are not Aviary topics (the
+    /// Foxglove channels the recorder writes beside the raw ones).
+    pub fn other_channels(&self) -> (usize, u64) {
+        self.count(false)
+    }
+
+    fn count(&self, aviary: bool) -> (usize, u64) {
+        self.channel_counts
+            .iter()
+            .filter(|(name, _)| parse_relative(name).is_some() == aviary)
+            .fold((0, 0), |(c, m), (_, n)| (c + 1, m + n))
+    }
+
     /// Simulated / wall time.
     pub fn real_time_factor(&self) -> Option<f64> {
         self.stats
@@ -127,6 +149,14 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         stats: None,
         faults: Vec::new(),
     };
+    // Every channel the file declares, so one that recorded nothing (the run-level
+    // `/events` of a run without faults) is still counted; a file without a summary
+    // section (a killed recorder) counts the channels its messages name.
+    if let Ok(Some(s)) = mcap::Summary::read(&bytes) {
+        for ch in s.channels.values() {
+            summary.channel_counts.entry(ch.topic.clone()).or_default();
+        }
+    }
     let stream = mcap::MessageStream::new(&bytes).map_err(|e| SummaryError::Read {
         path: p.clone(),
         message: e.to_string(),
@@ -143,10 +173,14 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         })?;
         let topic = m.channel.topic.as_str();
         *summary.channel_counts.entry(topic.to_string()).or_default() += 1;
-        if topic == "/stats" {
+        // Only Aviary's own topics are decoded; others (Foxglove's) are counted.
+        let Some(kind) = parse_relative(topic).map(|t| t.kind) else {
+            continue;
+        };
+        if kind == TopicKind::Stats {
             summary.stats =
                 Some(decode_cdr::<RunStats>(&m.data).ok_or_else(|| bad(topic, "RunStats"))?);
-        } else if topic.ends_with("/state") {
+        } else if kind == TopicKind::State {
             let st = decode_cdr::<State>(&m.data).ok_or_else(|| bad(topic, "State"))?;
             let i = st.header.vehicle as usize;
             let Some(v) = vehicles.get_mut(i) else {
@@ -167,7 +201,7 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
                     .sqrt();
             }
             last_pos[i] = Some(st.position);
-        } else if topic.ends_with("/events") {
+        } else if kind == TopicKind::Events {
             let e = decode_cdr::<Event>(&m.data).ok_or_else(|| bad(topic, "Event"))?;
             let i = e.header.vehicle as usize;
             match e.kind {

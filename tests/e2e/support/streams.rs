@@ -10,10 +10,15 @@ use super::recording::Recording;
 /// Frame length of the shipped scenarios (physics_hz = 1000) [ns].
 pub const DT_NS: u64 = 1_000_000;
 
-/// Every channel of the recording carries CDR with a `ros2msg` schema.
+/// Every raw Aviary channel of the recording carries CDR with a `ros2msg` schema (the
+/// `/foxglove/...` channels carry protobuf; tests/e2e/foxglove_channels.rs checks them).
 pub fn assert_ros2_cdr(rec: &Recording) {
     let mut bad = BTreeSet::new();
-    for m in &rec.messages {
+    for m in rec
+        .messages
+        .iter()
+        .filter(|m| !m.topic.starts_with("/foxglove/"))
+    {
         if m.message_encoding != "cdr" || m.schema_encoding.as_deref() != Some("ros2msg") {
             bad.insert(format!(
                 "{}: message encoding `{}`, schema encoding {:?}",
