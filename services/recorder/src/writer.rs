@@ -47,6 +47,13 @@ pub const OFFERED_QOS_PROFILES: &str = "- history: 2
   avoid_ros_namespace_conventions: false
 ";
 
+/// zstd level of the chunks: 1, zstd's fastest standard level. The recorder is a
+/// lockstep participant on a machine whose cores the whole group shares, and
+/// compression is most of its CPU time (perf: zstd's block compressor is its top
+/// symbol); level 1 costs about half of the default level 3 for a few percent more
+/// bytes (BENCHMARKS.md §7.2).
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// What a channel carries.
 #[derive(Debug, Clone)]
 pub struct ChannelSpec {
@@ -108,6 +115,7 @@ impl McapRecorder {
         })?;
         let writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
+            .compression_level(ZSTD_LEVEL)
             .chunk_size(Some(4 * 1024 * 1024))
             .profile(profile)
             .create(BufWriter::new(file))
