@@ -57,6 +57,86 @@ fn payloads(rec: &Recording) -> BTreeMap<String, Vec<Vec<u8>>> {
     out
 }
 
+/// What the client saw is the recording: every pose is the recorded State at its log
+/// time (position and attitude, bit for bit), every raw state carries the recorded
+/// position, every cloud the recorded point count in the camera frame; at least 50
+/// poses and 50 clouds.
+fn assert_seen_as_recorded(seen: &serde_json::Value, rec: &Recording, what: &str) {
+    let states: BTreeMap<u64, State> = rec
+        .decode::<State>("/v0/state")
+        .into_iter()
+        .map(|s| (s.header.stamp_ns, s))
+        .collect();
+    let poses = seen["pose"].as_array().expect("poses");
+    assert!(poses.len() >= 50, "{} poses", poses.len());
+    for p in poses {
+        let t = p["logTime"].as_u64().expect("logTime");
+        assert_eq!(p["stamp"].as_u64(), Some(t), "pose timestamp = log time");
+        assert_eq!(p["frame"], "world");
+        let s = states
+            .get(&t)
+            .unwrap_or_else(|| panic!("no recorded /v0/state at {t} ns"));
+        let pos: Vec<f64> = p["position"]
+            .as_array()
+            .expect("position")
+            .iter()
+            .map(|v| v.as_f64().expect("a number"))
+            .collect();
+        assert_eq!(pos, s.position.to_vec(), "{what} pose at {t} ns");
+        let [w, x, y, z] = s.attitude;
+        let q: Vec<f64> = p["orientation"]
+            .as_array()
+            .expect("orientation")
+            .iter()
+            .map(|v| v.as_f64().expect("a number"))
+            .collect();
+        assert_eq!(
+            q,
+            vec![x, y, z, w],
+            "{what} orientation (x, y, z, w) at {t} ns"
+        );
+    }
+    // The raw channel carries the very bytes of the recording.
+    for s in seen["state"].as_array().expect("raw states") {
+        let t = s["logTime"].as_u64().expect("logTime");
+        let rec_s = states.get(&t).expect("recorded state");
+        let pos: Vec<f64> = s["position"]
+            .as_array()
+            .expect("position")
+            .iter()
+            .map(|v| v.as_f64().expect("a number"))
+            .collect();
+        assert_eq!(
+            pos,
+            rec_s.position.to_vec(),
+            "{what} raw /v0/state at {t} ns"
+        );
+    }
+    // Clouds: the same point count as the recorded cloud of that time, in the camera
+    // frame, x/y/z float fields of 12 bytes.
+    let clouds: BTreeMap<u64, u32> = rec
+        .clouds("/v0/cloud")
+        .into_iter()
+        .map(|(h, n)| (h.header.stamp_ns, n))
+        .collect();
+    let seen_clouds = seen["cloud"].as_array().expect("clouds");
+    assert!(seen_clouds.len() >= 50, "{} clouds", seen_clouds.len());
+    for c in seen_clouds {
+        let t = c["logTime"].as_u64().expect("logTime");
+        let n = clouds
+            .get(&t)
+            .unwrap_or_else(|| panic!("no recorded /v0/cloud at {t} ns"));
+        assert_eq!(
+            c["points"].as_u64(),
+            Some(u64::from(*n)),
+            "{what} cloud at {t} ns"
+        );
+        assert_eq!(c["frame"], "v0/camera");
+        assert_eq!(c["stride"], 12);
+        assert_eq!(c["fields"], serde_json::json!(["x", "y", "z"]));
+    }
+}
+
 #[test]
 fn the_official_client_sees_the_run_as_recorded_and_changes_nothing() {
     let (node, client) = node_client();
@@ -120,68 +200,7 @@ fn the_official_client_sees_the_run_as_recorded_and_changes_nothing() {
         .collect();
     assert_eq!(advertised, recorded, "advertised vs recorded channels");
 
-    // Poses: each one is the recorded state at its log time (position and attitude).
-    let states: BTreeMap<u64, State> = rec
-        .decode::<State>("/v0/state")
-        .into_iter()
-        .map(|s| (s.header.stamp_ns, s))
-        .collect();
-    let poses = seen["pose"].as_array().expect("poses");
-    assert!(poses.len() >= 50, "{} poses", poses.len());
-    for p in poses {
-        let t = p["logTime"].as_u64().expect("logTime");
-        assert_eq!(p["stamp"].as_u64(), Some(t), "pose timestamp = log time");
-        assert_eq!(p["frame"], "world");
-        let s = states
-            .get(&t)
-            .unwrap_or_else(|| panic!("no recorded /v0/state at {t} ns"));
-        let pos: Vec<f64> = p["position"]
-            .as_array()
-            .expect("position")
-            .iter()
-            .map(|v| v.as_f64().expect("a number"))
-            .collect();
-        assert_eq!(pos, s.position.to_vec(), "pose at {t} ns");
-        let [w, x, y, z] = s.attitude;
-        let q: Vec<f64> = p["orientation"]
-            .as_array()
-            .expect("orientation")
-            .iter()
-            .map(|v| v.as_f64().expect("a number"))
-            .collect();
-        assert_eq!(q, vec![x, y, z, w], "orientation (x, y, z, w) at {t} ns");
-    }
-    // The raw channel carries the very bytes of the recording.
-    for s in seen["state"].as_array().expect("raw states") {
-        let t = s["logTime"].as_u64().expect("logTime");
-        let rec_s = states.get(&t).expect("recorded state");
-        let pos: Vec<f64> = s["position"]
-            .as_array()
-            .expect("position")
-            .iter()
-            .map(|v| v.as_f64().expect("a number"))
-            .collect();
-        assert_eq!(pos, rec_s.position.to_vec(), "raw /v0/state at {t} ns");
-    }
-    // Clouds: the same point count as the recorded cloud of that time, in the camera
-    // frame, x/y/z float fields of 12 bytes.
-    let clouds: BTreeMap<u64, u32> = rec
-        .clouds("/v0/cloud")
-        .into_iter()
-        .map(|(h, n)| (h.header.stamp_ns, n))
-        .collect();
-    let seen_clouds = seen["cloud"].as_array().expect("clouds");
-    assert!(seen_clouds.len() >= 50, "{} clouds", seen_clouds.len());
-    for c in seen_clouds {
-        let t = c["logTime"].as_u64().expect("logTime");
-        let n = clouds
-            .get(&t)
-            .unwrap_or_else(|| panic!("no recorded /v0/cloud at {t} ns"));
-        assert_eq!(c["points"].as_u64(), Some(u64::from(*n)), "cloud at {t} ns");
-        assert_eq!(c["frame"], "v0/camera");
-        assert_eq!(c["stride"], 12);
-        assert_eq!(c["fields"], serde_json::json!(["x", "y", "z"]));
-    }
+    assert_seen_as_recorded(&seen, &rec, "live");
     assert!(seen["tf"].as_u64().unwrap_or(0) > 0, "transforms streamed");
 
     // The same run with no view at all records the same payloads.
@@ -259,39 +278,7 @@ fn a_replay_is_served_as_recorded() {
     let seen: serde_json::Value =
         serde_json::from_slice(&out.stdout).expect("the client prints one JSON document");
     let rec = Recording::read(&scratch.record);
-    let states: BTreeMap<u64, State> = rec
-        .decode::<State>("/v0/state")
-        .into_iter()
-        .map(|s| (s.header.stamp_ns, s))
-        .collect();
-    let poses = seen["pose"].as_array().expect("poses");
-    assert!(poses.len() >= 50, "{} poses", poses.len());
-    for p in poses {
-        let t = p["logTime"].as_u64().expect("logTime");
-        let s = states
-            .get(&t)
-            .unwrap_or_else(|| panic!("no recorded /v0/state at {t} ns"));
-        let pos: Vec<f64> = p["position"]
-            .as_array()
-            .expect("position")
-            .iter()
-            .map(|v| v.as_f64().expect("a number"))
-            .collect();
-        assert_eq!(pos, s.position.to_vec(), "replayed pose at {t} ns");
-    }
-    let clouds: BTreeMap<u64, u32> = rec
-        .clouds("/v0/cloud")
-        .into_iter()
-        .map(|(h, n)| (h.header.stamp_ns, n))
-        .collect();
-    for c in seen["cloud"].as_array().expect("clouds") {
-        let t = c["logTime"].as_u64().expect("logTime");
-        assert_eq!(
-            c["points"].as_u64(),
-            clouds.get(&t).map(|n| u64::from(*n)),
-            "replayed cloud at {t} ns"
-        );
-    }
+    assert_seen_as_recorded(&seen, &rec, "replayed");
 }
 
 #[test]
