@@ -48,6 +48,32 @@ fn served_url(line: &str) -> String {
         .to_string()
 }
 
+/// Runs `aviary <args…>` (with `--view 127.0.0.1:0`), connects the Node client to the
+/// address the view prints, waits for both, and returns what the client saw; both must
+/// succeed.
+fn watch(args: &[std::ffi::OsString], scratch: &Scratch) -> serde_json::Value {
+    let (node, client) = node_client();
+    let mut running = Running::spawn(args, scratch);
+    let line = running.wait_for_stderr("the view's address", |l| {
+        l.contains("aviary-view: serving ws://")
+    });
+    let out = Command::new(&node)
+        .arg(&client)
+        .arg(served_url(&line))
+        .args(["--count", "50", "--timeout", "60"])
+        .output()
+        .expect("running the Node client");
+    let outcome = running.finish();
+    assert!(
+        out.status.success(),
+        "the client failed: {}\naviary's stderr:\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        outcome.stderr
+    );
+    assert!(outcome.status.success(), "{}", outcome.transcript());
+    serde_json::from_slice(&out.stdout).expect("the client prints one JSON document")
+}
+
 /// Every payload per channel except the run's wall-clock statistics.
 fn payloads(rec: &Recording) -> BTreeMap<String, Vec<Vec<u8>>> {
     let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
@@ -139,7 +165,6 @@ fn assert_seen_as_recorded(seen: &serde_json::Value, rec: &Recording, what: &str
 
 #[test]
 fn the_official_client_sees_the_run_as_recorded_and_changes_nothing() {
-    let (node, client) = node_client();
     let scenario = shipped_scenario("default.toml");
     let watched = Scratch::new("view-live");
     let args: Vec<std::ffi::OsString> = vec![
@@ -153,27 +178,7 @@ fn the_official_client_sees_the_run_as_recorded_and_changes_nothing() {
         "--record".into(),
         watched.record.clone().into(),
     ];
-    let mut running = Running::spawn(&args, &watched);
-    let line = running.wait_for_stderr("the view's address", |l| {
-        l.contains("aviary-view: serving ws://")
-    });
-    let url = served_url(&line);
-    let out = Command::new(&node)
-        .arg(&client)
-        .arg(&url)
-        .args(["--count", "50", "--timeout", "60"])
-        .output()
-        .expect("running the Node client");
-    let outcome = running.finish();
-    assert!(
-        out.status.success(),
-        "the client failed: {}\naviary's stderr:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        outcome.stderr
-    );
-    assert!(outcome.status.success(), "{}", outcome.transcript());
-    let seen: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("the client prints one JSON document");
+    let seen = watch(&args, &watched);
     let rec = Recording::read(&watched.record);
 
     // Every recorded channel is advertised, raw and Foxglove alike, with its encoding.
@@ -233,7 +238,6 @@ fn the_official_client_sees_the_run_as_recorded_and_changes_nothing() {
 
 #[test]
 fn a_replay_is_served_as_recorded() {
-    let (node, client) = node_client();
     let scratch = Scratch::new("view-replay");
     let recorded = aviary(
         &[
@@ -257,26 +261,7 @@ fn a_replay_is_served_as_recorded() {
         "--run".into(),
         format!("{}-r", scratch.run).into(),
     ];
-    let mut running = Running::spawn(&args, &scratch);
-    let line = running.wait_for_stderr("the view's address", |l| {
-        l.contains("aviary-view: serving ws://")
-    });
-    let out = Command::new(&node)
-        .arg(&client)
-        .arg(served_url(&line))
-        .args(["--count", "50", "--timeout", "60"])
-        .output()
-        .expect("running the Node client");
-    let outcome = running.finish();
-    assert!(
-        out.status.success(),
-        "the client failed: {}\naviary's stderr:\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        outcome.stderr
-    );
-    assert!(outcome.status.success(), "{}", outcome.transcript());
-    let seen: serde_json::Value =
-        serde_json::from_slice(&out.stdout).expect("the client prints one JSON document");
+    let seen = watch(&args, &scratch);
     let rec = Recording::read(&scratch.record);
     assert_seen_as_recorded(&seen, &rec, "replayed");
 }
