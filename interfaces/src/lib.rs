@@ -12,6 +12,7 @@ pub mod roles;
 pub mod scenario;
 pub mod schedule;
 pub mod schema;
+pub mod swarm_join;
 pub mod topics;
 pub mod vehicles;
 pub mod zero_copy;

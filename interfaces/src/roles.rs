@@ -1,5 +1,9 @@
 //! The roles of the process graph (one OS process each).
 
+/// Ready-event id of consensus process `g` is `GROUP_ID_BASE + g` (built-in roles
+/// use 0–15, custom processes 16–127).
+pub const GROUP_ID_BASE: usize = 128;
+
 /// A role process of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[non_exhaustive]
@@ -12,6 +16,9 @@ pub enum Role {
     Planning,
     /// Tracking control → attitude-thrust commands.
     Control,
+    /// Multi-agent laws (flocking, coverage): one or more processes, each hosting a
+    /// contiguous set of agents (`[consensus] agents_per_process`).
+    Consensus,
     /// MCAP recorder.
     Recorder,
     /// Live view (`--view`): serves the run's topics over the Foxglove WebSocket
@@ -23,10 +30,11 @@ pub enum Role {
 impl Role {
     /// Every role: the lockstep chain in its order (the order late processes are
     /// blamed in), then the observers.
-    pub const ALL: [Role; 6] = [
+    pub const ALL: [Role; 7] = [
         Role::Sim,
         Role::Sensing,
         Role::Planning,
+        Role::Consensus,
         Role::Control,
         Role::Recorder,
         Role::View,
@@ -38,6 +46,7 @@ impl Role {
             Role::Sensing => "sensing",
             Role::Planning => "planning",
             Role::Control => "control",
+            Role::Consensus => "consensus",
             Role::Recorder => "recorder",
             Role::View => "view",
         }
@@ -52,6 +61,7 @@ impl Role {
             Role::Control => 3,
             Role::Recorder => 4,
             Role::View => 5,
+            Role::Consensus => 6,
         }
     }
 
@@ -62,6 +72,7 @@ impl Role {
             Role::Sensing => "aviary-sensing",
             Role::Planning => "aviary-planning",
             Role::Control => "aviary-control",
+            Role::Consensus => "aviary-consensus",
             Role::Recorder => "aviary-recorder",
             Role::View => "aviary-view",
         }

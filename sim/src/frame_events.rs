@@ -89,6 +89,63 @@ pub fn start_contacts(vehicles: &mut [SimVehicle], world: &World) -> Vec<Vehicle
     events
 }
 
+/// The vehicle pairs `(i, j)`, `i < j`, close enough to touch: every pair for a few
+/// vehicles, else those a KD-tree (kiddo) finds within the largest contact distance,
+/// so a swarm's contact test is O(n log n), not O(n²).
+struct ClosePairs {
+    /// Per vehicle `i`, its partners `j > i`, ascending.
+    partners: Vec<Vec<usize>>,
+}
+
+impl ClosePairs {
+    /// Below this many vehicles every pair is tested.
+    const ALL_PAIRS_BELOW: usize = 32;
+
+    fn of(vehicles: &[SimVehicle]) -> Self {
+        let n = vehicles.len();
+        if n < Self::ALL_PAIRS_BELOW {
+            return ClosePairs {
+                partners: (0..n).map(|i| ((i + 1)..n).collect()).collect(),
+            };
+        }
+        let reach = 2.0
+            * vehicles
+                .iter()
+                .map(|v| v.model.radius())
+                .fold(0.0, f64::max);
+        let mut tree: kiddo::KdTree<f64, 3> = kiddo::KdTree::with_capacity(n);
+        let mut finite = vec![false; n];
+        for (i, v) in vehicles.iter().enumerate() {
+            let p = v.position();
+            if p.iter().all(|x| x.is_finite()) {
+                finite[i] = true;
+                tree.add(&[p.x, p.y, p.z], i as u64);
+            }
+        }
+        let partners = (0..n)
+            .map(|i| {
+                if !finite[i] {
+                    return Vec::new();
+                }
+                let p = vehicles[i].position();
+                let mut js: Vec<usize> = tree
+                    .within_unsorted::<kiddo::SquaredEuclidean>(&[p.x, p.y, p.z], reach * reach)
+                    .into_iter()
+                    .map(|nb| nb.item as usize)
+                    .filter(|&j| j > i)
+                    .collect();
+                js.sort_unstable();
+                js
+            })
+            .collect();
+        ClosePairs { partners }
+    }
+
+    fn partners(&self, i: usize) -> &[usize] {
+        self.partners.get(i).map_or(&[], Vec::as_slice)
+    }
+}
+
 /// Contacts and goals after the vehicles were integrated to `frame` (sim time
 /// `stamp_ns` [ns]); a vehicle within `goal_tolerance` [m] of its goal for the first
 /// time gets `goal_reached_at = frame`.
@@ -97,13 +154,14 @@ pub fn after_step(
     world: &World,
     frame: u64,
     stamp_ns: u64,
-    goal_tolerance: f64,
+    goal_tolerance: &dyn Fn(usize) -> f64,
 ) -> FrameEvents {
     let mut out = FrameEvents {
         events: Vec::new(),
         goal_reached: false,
         non_finite: None,
     };
+    let pairs = ClosePairs::of(vehicles);
     for i in 0..vehicles.len() {
         if vehicles[i].update_contact(world) {
             let v = &vehicles[i];
@@ -124,7 +182,7 @@ pub fn after_step(
             );
             out.push(i, e);
         }
-        for j in (i + 1)..vehicles.len() {
+        for &j in pairs.partners(i) {
             let (a, b) = (&vehicles[i], &vehicles[j]);
             let d = (a.position() - b.position()).norm();
             if d <= a.model.radius() + b.model.radius() {
@@ -142,7 +200,7 @@ pub fn after_step(
             }
         }
         let v = &mut vehicles[i];
-        if v.goal_reached_at.is_none() && (v.position() - v.goal).norm() <= goal_tolerance {
+        if v.goal_reached_at.is_none() && (v.position() - v.goal).norm() <= goal_tolerance(i) {
             v.goal_reached_at = Some(frame);
             out.goal_reached = true;
             let secs = stamp_ns as f64 * 1e-9;
@@ -241,12 +299,16 @@ mod tests {
     fn a_contact_is_reported_when_it_starts_not_while_it_lasts() {
         let w = world();
         let mut vs = vec![vehicle(0, [0.0, 0.0, 2.0], [0.0, 9.0, 2.0])];
-        assert!(after_step(&mut vs, &w, 1, 1_000_000, 0.2).events.is_empty());
+        assert!(after_step(&mut vs, &w, 1, 1_000_000, &|_| 0.2)
+            .events
+            .is_empty());
         quad(&mut vs[0]).state.position = Vec3::new(3.9, 0.0, 2.0);
-        let e = after_step(&mut vs, &w, 2, 2_000_000, 0.2);
+        let e = after_step(&mut vs, &w, 2, 2_000_000, &|_| 0.2);
         assert_eq!(kinds(&e), vec![(0, event_kind::COLLISION)]);
         assert_eq!(e.events[0].event.value, vs[0].clearance);
-        assert!(after_step(&mut vs, &w, 3, 3_000_000, 0.2).events.is_empty());
+        assert!(after_step(&mut vs, &w, 3, 3_000_000, &|_| 0.2)
+            .events
+            .is_empty());
     }
 
     #[test]
@@ -257,7 +319,7 @@ mod tests {
             vehicle(1, [0.0, 0.1, 2.0], [0.0, 9.0, 2.0]),
         ];
         for frame in 1..3 {
-            let e = after_step(&mut vs, &w, frame, frame * 1_000_000, 0.2);
+            let e = after_step(&mut vs, &w, frame, frame * 1_000_000, &|_| 0.2);
             assert_eq!(kinds(&e), vec![(0, event_kind::COLLISION)]);
             assert!((e.events[0].event.value - 0.1).abs() < 1e-12, "distance");
         }
@@ -267,12 +329,12 @@ mod tests {
     fn a_goal_is_reached_once_and_stamped_with_its_frame() {
         let w = world();
         let mut vs = vec![vehicle(0, [0.0, 0.0, 2.0], [0.0, 0.1, 2.0])];
-        let e = after_step(&mut vs, &w, 4, 4_000_000, 0.2);
+        let e = after_step(&mut vs, &w, 4, 4_000_000, &|_| 0.2);
         assert!(e.goal_reached);
         assert_eq!(kinds(&e), vec![(0, event_kind::GOAL_REACHED)]);
         assert_eq!(e.events[0].event.value, 4e-3, "sim time [s]");
         assert_eq!(vs[0].goal_reached_at, Some(4));
-        let e = after_step(&mut vs, &w, 5, 5_000_000, 0.2);
+        let e = after_step(&mut vs, &w, 5, 5_000_000, &|_| 0.2);
         assert!(!e.goal_reached && e.events.is_empty());
         assert_eq!(vs[0].goal_reached_at, Some(4));
     }
@@ -286,7 +348,7 @@ mod tests {
             vehicle(2, [0.0, -5.0, 2.0], [0.0, -5.1, 2.0]),
         ];
         quad(&mut vs[1]).state.velocity.x = f64::NAN;
-        let e = after_step(&mut vs, &w, 9, 9_000_000, 0.2);
+        let e = after_step(&mut vs, &w, 9, 9_000_000, &|_| 0.2);
         assert_eq!(
             e.non_finite,
             Some(NonFiniteState {

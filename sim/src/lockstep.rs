@@ -11,13 +11,21 @@ use aviary_interfaces::topics::{TopicKind, TopicSpec, VehicleSetup, TABLE};
 pub enum Who {
     Role(Role),
     Process(String),
+    /// Process `index` of a role run as a group (consensus), hosting agents
+    /// `[first, first + count)`.
+    Group {
+        role: Role,
+        index: usize,
+        first: u32,
+        count: u32,
+    },
 }
 
 impl Who {
     /// Name used as the fault event's source.
     pub fn name(&self) -> &str {
         match self {
-            Who::Role(r) => r.name(),
+            Who::Role(r) | Who::Group { role: r, .. } => r.name(),
             Who::Process(n) => n,
         }
     }
@@ -28,6 +36,16 @@ impl std::fmt::Display for Who {
         match self {
             Who::Role(r) => write!(f, "{r}"),
             Who::Process(n) => write!(f, "process `{n}`"),
+            Who::Group {
+                role,
+                index,
+                first,
+                count,
+            } => write!(
+                f,
+                "{role} process {index} (agents {first}–{})",
+                first + count.saturating_sub(1)
+            ),
         }
     }
 }
@@ -87,6 +105,7 @@ impl Progress {
             model: aviary_interfaces::vehicles::QUADROTOR.into(),
             sensing: aviary_interfaces::scenario::DEFAULT_SENSING.into(),
             strategy: "reactive_ch5".into(),
+            swarm: false,
         };
         Self::for_setups(&vec![quadrotor; vehicles])
     }
@@ -392,11 +411,13 @@ mod tests {
                 model: "quadrotor".into(),
                 sensing: "nearest_obstacle".into(),
                 strategy: "reactive_ch5".into(),
+                swarm: false,
             },
             VehicleSetup {
                 model: "nonholonomic3d".into(),
                 sensing: "ellipsoids".into(),
                 strategy: "reactive_ch4".into(),
+                swarm: false,
             },
         ];
         let mut p = Progress::for_setups(&setups);

@@ -4,7 +4,7 @@
 
 use aviary_interfaces::math::{Pose, Vec3};
 use aviary_interfaces::msgs::{
-    quat_to_array, Header, State, STATUS_COLLIDING, STATUS_GOAL_REACHED,
+    quat_to_array, AgentState, Header, State, NO_PROXIMITY, STATUS_COLLIDING, STATUS_GOAL_REACHED,
 };
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
 use rand::SeedableRng;
@@ -39,6 +39,8 @@ pub struct SimVehicle {
     pub goal_reached_at: Option<u64>,
     /// Latest clearance (centre to nearest obstacle surface) [m].
     pub clearance: f64,
+    /// Latest nearest obstacle surface point, world ENU (with `clearance`).
+    pub nearest_point: Option<Vec3>,
 }
 
 impl SimVehicle {
@@ -95,6 +97,7 @@ impl SimVehicle {
             colliding: false,
             goal_reached_at: None,
             clearance: f64::INFINITY,
+            nearest_point: None,
         }
     }
 
@@ -129,10 +132,9 @@ impl SimVehicle {
 
     /// Updates clearance and collision state; returns true when a contact starts.
     pub fn update_contact(&mut self, world: &World) -> bool {
-        self.clearance = world
-            .nearest(self.position())
-            .map(|n| n.distance)
-            .unwrap_or(f64::INFINITY);
+        let nearest = world.nearest(self.position());
+        self.clearance = nearest.as_ref().map_or(f64::INFINITY, |n| n.distance);
+        self.nearest_point = nearest.map(|n| n.point);
         let touching = self.clearance <= self.model.radius();
         let started = touching && !self.colliding;
         self.colliding = touching;
@@ -160,6 +162,37 @@ impl SimVehicle {
             clearance: self.clearance,
             status,
             pad: 0,
+        }
+    }
+
+    /// The swarm state element of this agent; its proximity sensor reports the
+    /// nearest obstacle point within `proximity_range` [m].
+    pub fn agent_state(&self, proximity_range: f64) -> AgentState {
+        let k = self.model.kinematics();
+        let c = self.model.agent_coordinates();
+        let mut status = 0;
+        if self.colliding {
+            status |= STATUS_COLLIDING;
+        }
+        if self.goal_reached_at.is_some() {
+            status |= STATUS_GOAL_REACHED;
+        }
+        let (proximity_point, proximity_distance) = match self.nearest_point {
+            Some(p) if self.clearance <= proximity_range => (p.into(), self.clearance),
+            _ => ([0.0; 3], NO_PROXIMITY),
+        };
+        AgentState {
+            position: k.position.into(),
+            velocity: k.velocity.into(),
+            attitude: quat_to_array(&k.attitude),
+            speed: c.speed,
+            angles: c.angles,
+            angle_rates: c.angle_rates,
+            clearance: self.clearance,
+            proximity_point,
+            proximity_distance,
+            vehicle: self.index,
+            status,
         }
     }
 

@@ -13,6 +13,7 @@ mod ch4_ellipsoids;
 mod ch5_cases;
 mod ch5_flank;
 mod determinism;
+mod flocking;
 mod foxglove_channels;
 mod handover;
 mod in_process;

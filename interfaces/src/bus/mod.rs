@@ -4,20 +4,20 @@
 //! (and parallel tests) never see each other.
 
 mod attach;
-mod cloud;
 mod error;
 mod probe;
 mod process;
 mod publisher;
+mod slice;
 mod subscriber;
 mod waiter;
 
 pub use attach::{AttachError, Attached};
-pub use cloud::{CloudPublisher, CloudSubscriber};
 pub use error::BusError;
 pub use probe::{list_topics, RawSubscriber, TopicInfo};
 pub use process::{exit_on_error, ArgsError, ProcessArgs, ProcessContext, StartError};
 pub use publisher::Publisher;
+pub use slice::{CloudPublisher, CloudSubscriber, SliceData, SlicePublisher, SliceSubscriber};
 pub use subscriber::Subscriber;
 pub use waiter::{waitset, WaitOutcome, Waiter};
 
@@ -167,14 +167,33 @@ impl Bus {
     ) -> Result<CloudSubscriber, BusError> {
         CloudSubscriber::open(self, topic)
     }
+
+    /// Opens the publisher of a slice topic (a swarm topic, a cloud).
+    pub fn slice_publisher<E: SliceData, H: SliceData + crate::msgs::Stamped>(
+        &self,
+        topic: &Topic<crate::topics::Slice<E, H>>,
+    ) -> Result<SlicePublisher<E, H>, BusError> {
+        SlicePublisher::open(self, topic)
+    }
+
+    /// Opens a subscriber of a slice topic.
+    pub fn slice_subscriber<E: SliceData, H: SliceData>(
+        &self,
+        topic: &Topic<crate::topics::Slice<E, H>>,
+    ) -> Result<SliceSubscriber<E, H>, BusError> {
+        SliceSubscriber::open(self, topic)
+    }
 }
 
+/// The control event services (`ready`, `start`): every process of a run notifies
+/// `ready` once (built-in roles, up to `MAX_CONSENSUS_PROCESSES` consensus processes,
+/// custom processes), so both are sized for all of them.
 fn control_qos() -> Qos {
     Qos {
-        max_publishers: 16,
+        max_publishers: 16 + crate::scenario::MAX_CONSENSUS_PROCESSES + 112,
         max_subscribers: 16,
         buffer: 8,
-        max_nodes: 32,
+        max_nodes: 32 + crate::scenario::MAX_CONSENSUS_PROCESSES + 112,
         max_slice_len: 0,
     }
 }

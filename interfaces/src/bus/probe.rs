@@ -111,6 +111,8 @@ pub struct RawSubscriber {
     pub element_size: usize,
     pub header_size: usize,
     pub type_name: String,
+    /// iceoryx2 type name of the user header (`()` for fixed-size topics).
+    pub header_type_name: String,
     pub slice: bool,
     name: String,
 }
@@ -142,6 +144,7 @@ impl RawSubscriber {
             element_size: payload.size(),
             header_size: header.size(),
             type_name: payload.type_name().to_string(),
+            header_type_name: header.type_name().to_string(),
             slice: payload.variant() == TypeVariant::Dynamic,
             name: name.to_string(),
         })

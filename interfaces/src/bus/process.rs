@@ -22,11 +22,15 @@ pub struct ProcessArgs {
     pub output: Option<PathBuf>,
     /// `--no-foxglove`: the recorder writes only the raw Aviary channels.
     pub no_foxglove: bool,
+    /// `--group G`: which process of a group role (consensus) this is.
+    pub group: Option<usize>,
 }
 
 /// Bad command line of a role process.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("{0}\nusage: <role> --run NAME --scenario PATH [--output PATH] [--no-foxglove]")]
+#[error(
+    "{0}\nusage: <role> --run NAME --scenario PATH [--output PATH] [--no-foxglove] [--group G]"
+)]
 pub struct ArgsError(String);
 
 impl ProcessArgs {
@@ -40,6 +44,7 @@ impl ProcessArgs {
         let mut scenario = None;
         let mut output = None;
         let mut no_foxglove = false;
+        let mut group = None;
         let mut it = args.into_iter();
         while let Some(a) = it.next() {
             let mut value = || {
@@ -53,6 +58,19 @@ impl ProcessArgs {
                 "--scenario" => scenario = Some(PathBuf::from(value()?)),
                 "--output" => output = Some(PathBuf::from(value()?)),
                 "--no-foxglove" => no_foxglove = true,
+                "--group" => {
+                    let v = value()?;
+                    let g: usize = v
+                        .parse()
+                        .map_err(|_| ArgsError(format!("--group `{v}` is not a process index")))?;
+                    if g >= crate::scenario::MAX_CONSENSUS_PROCESSES {
+                        return Err(ArgsError(format!(
+                            "--group {g} is not below {}",
+                            crate::scenario::MAX_CONSENSUS_PROCESSES
+                        )));
+                    }
+                    group = Some(g);
+                }
                 other => return Err(ArgsError(format!("unknown argument `{other}`"))),
             }
         }
@@ -61,6 +79,7 @@ impl ProcessArgs {
             scenario_path: scenario.ok_or_else(|| ArgsError("missing --scenario".into()))?,
             output,
             no_foxglove,
+            group,
         })
     }
 }
@@ -118,11 +137,20 @@ impl ProcessContext {
 
     /// Tells the supervisor this process has created all its ports (call after every
     /// subscriber and listener exists).
+    /// This process's ready-event id: its role's, or `GROUP_ID_BASE + g` for
+    /// process `g` of a group role.
+    pub fn ready_id(&self) -> usize {
+        match self.args.group {
+            Some(g) => crate::roles::GROUP_ID_BASE + g,
+            None => self.role.id(),
+        }
+    }
+
     pub fn notify_ready(&self) -> Result<(), BusError> {
         let name = self.topics.ready_event();
         let notifier = self.bus.notifier(&name)?;
         notifier
-            .notify_with_custom_event_id(EventId::new(self.role.id()))
+            .notify_with_custom_event_id(EventId::new(self.ready_id()))
             .map_err(|e| BusError::port("notify", &name, format!("{e:?}")))?;
         Ok(())
     }

@@ -11,9 +11,9 @@ use std::fmt::Write as _;
 
 use super::{one_paragraph, ordered_schemas, slice_topics};
 use crate::msgs::{
-    event_kind, frame_id, CLOCK_FINAL, EVENT_SOURCE_LEN, EVENT_TEXT_LEN, MAX_OBSTACLES,
-    MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT, OBSTACLES_HEADING_INTERSECTS, RUN_LEVEL,
-    STATUS_COLLIDING, STATUS_GOAL_REACHED,
+    event_kind, frame_id, BEACON_AT_GOAL, BEACON_NEAR_OBSTACLE, CLOCK_FINAL, EVENT_SOURCE_LEN,
+    EVENT_TEXT_LEN, MAX_OBSTACLES, MODE_OBSTACLE_AVOIDANCE, MODE_PURE_PURSUIT, NO_PROXIMITY,
+    OBSTACLES_HEADING_INTERSECTS, RUN_LEVEL, STATUS_COLLIDING, STATUS_GOAL_REACHED,
 };
 use crate::schema::{FieldType, MessageSchema, Primitive};
 
@@ -75,6 +75,24 @@ fn constants() -> Vec<Constant> {
         constant!(
             STATUS_GOAL_REACHED,
             "`State.status` bit: the vehicle has reached its goal."
+        ),
+        Constant {
+            name: "NO_PROXIMITY",
+            // `f64::INFINITY` (the Rust value's text, `inf`, is not Python).
+            value: if NO_PROXIMITY.is_infinite() {
+                "float('inf')".to_string()
+            } else {
+                NO_PROXIMITY.to_string()
+            },
+            doc: "`AgentState.proximity_distance` when no obstacle is within the proximity range.",
+        },
+        constant!(
+            BEACON_AT_GOAL,
+            "`Beacon.flags` bit: the agent has reached its goal region."
+        ),
+        constant!(
+            BEACON_NEAR_OBSTACLE,
+            "`Beacon.flags` bit: the agent senses an obstacle within its critical range."
         ),
         constant!(
             MAX_OBSTACLES,

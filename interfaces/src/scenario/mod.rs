@@ -7,11 +7,15 @@
 
 mod locate;
 mod section;
+mod swarm;
 mod types;
 mod validate;
 
 pub use locate::Key;
 pub use section::{check_section, lookup, FieldError, KindEntry, KindTable, Source};
+pub use swarm::{
+    ConsensusConfig, SwarmConfig, SwarmError, MAX_AGENTS, MAX_CONSENSUS_PROCESSES, RADIO_PATH,
+};
 pub use types::*;
 pub use validate::ScenarioError;
 
@@ -20,7 +24,7 @@ use std::path::Path;
 impl Scenario {
     /// Parses and validates a scenario; errors name the field and its line.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+        let mut scenario: Scenario = toml::from_str(text).map_err(|e| {
             let key = e.span().and_then(|s| locate::key_at(text, s.start));
             ScenarioError::Parse {
                 origin: origin.to_string(),
@@ -31,6 +35,7 @@ impl Scenario {
                 },
             }
         })?;
+        validate::expand_swarm(&mut scenario, text, origin)?;
         validate::validate(&scenario, text, origin)?;
         Ok(Scenario {
             source: Source::new(text, origin),
@@ -41,7 +46,18 @@ impl Scenario {
     /// The scenario as TOML (what `aviary run` hands its processes after applying
     /// command-line overrides); parses back to an equal scenario.
     pub fn to_toml_string(&self) -> Result<String, ScenarioError> {
-        toml::to_string(self).map_err(|e| ScenarioError::Parse {
+        let generated;
+        let this = if self.swarm.is_some() {
+            // The agents are generated again from `[swarm]` when it is parsed back.
+            generated = Scenario {
+                vehicles: Vec::new(),
+                ..self.clone()
+            };
+            &generated
+        } else {
+            self
+        };
+        toml::to_string(this).map_err(|e| ScenarioError::Parse {
             origin: self.name.clone(),
             line: None,
             message: format!("cannot serialise: {e}"),

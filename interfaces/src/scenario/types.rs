@@ -28,9 +28,17 @@ pub struct Scenario {
     /// The static world (`[world]`, `[[world.obstacles]]`).
     #[serde(default)]
     pub world: WorldConfig,
-    /// The vehicles (`[[vehicles]]`), at least one.
-    #[schemars(length(min = 1))]
+    /// The vehicles (`[[vehicles]]`), at least one; absent in a swarm scenario, whose
+    /// `[swarm]` generates them.
+    #[serde(default)]
     pub vehicles: Vec<VehicleConfig>,
+    /// The agents of a swarm run, generated from the seed (`[swarm]`); then
+    /// `[[vehicles]]` must be absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swarm: Option<super::swarm::SwarmConfig>,
+    /// The consensus role (`[consensus]`): its presence makes the run a swarm run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub consensus: Option<super::swarm::ConsensusConfig>,
     /// Navigation strategy: `kind` selects it in planning's registry, which owns and
     /// validates its parameters (`aviary check` runs that validation).
     pub strategy: KindTable,
@@ -391,6 +399,30 @@ pub struct SuccessCriteria {
     pub no_collision: bool,
     /// Latest sim time at which every goal must be reached [s].
     pub max_mission_time_s: f64,
+    /// What a swarm must achieve (`[success.swarm]`), judged from `swarm/state`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swarm: Option<SwarmCriteria>,
+}
+
+/// Success criteria of a swarm run (`[success.swarm]`), read back from the recorded
+/// `swarm/state` (thesis ch8 problem objectives G1–G3 and Theorem (i)–(ii)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SwarmCriteria {
+    /// Every two agents at least this far apart at every recorded frame [m] (G3:
+    /// `‖q_i − q_j‖ ≥ d_s`).
+    pub min_separation: f64,
+    /// At the end, `|‖q_i − q_j‖ − d_ij|` between every agent and its neighbours (the
+    /// law's neighbour rule within `r_c`) at most this [m] (G2, a quasi α-lattice).
+    pub formation_tolerance: f64,
+    /// At the end, every agent's `‖v_i − v̄‖` at most this [m/s] (velocity consensus).
+    pub velocity_tolerance: f64,
+    /// The `r_c` communication graph connected at every recorded frame (λ2 > 0).
+    #[serde(default = "default_true")]
+    pub connected: bool,
+    /// Every agent inside the goal region at the end (G1).
+    #[serde(default = "default_true")]
+    pub in_goal_at_end: bool,
 }
 
 impl Scenario {
@@ -410,6 +442,7 @@ impl Scenario {
                 .map_or_else(|| "quadrotor".to_string(), |c| c.model.kind.clone()),
             sensing: self.sensing_kind().to_string(),
             strategy: self.strategy.kind.clone(),
+            swarm: self.is_swarm(),
         }
     }
 

@@ -83,6 +83,56 @@ impl Checker<'_> {
 
 use Key::{Index as I, Name as N};
 
+/// Generates the agents of a `[swarm]` scenario into `vehicles` (which must then be
+/// absent from the file); errors name the `swarm` field and its line.
+pub fn expand_swarm(s: &mut Scenario, text: &str, origin: &str) -> Result<(), ScenarioError> {
+    let c = Checker { text, origin };
+    if s.consensus.is_some() && s.swarm.is_none() {
+        return Err(c.fail(
+            &[N("consensus")],
+            "a `[consensus]` run needs its agents from a `[swarm]` section",
+        ));
+    }
+    let Some(swarm) = &s.swarm else {
+        if s.vehicles.is_empty() {
+            return Err(c.fail(
+                &[N("vehicles")],
+                "at least one `[[vehicles]]` (or a `[swarm]`) is needed",
+            ));
+        }
+        return Ok(());
+    };
+    if !s.vehicles.is_empty() {
+        return Err(c.fail(
+            &[N("vehicles")],
+            "a `[swarm]` scenario generates its agents: remove `[[vehicles]]`",
+        ));
+    }
+    s.vehicles = swarm
+        .generate(s.seed)
+        .map_err(|e| c.fail(&[N("swarm"), N(e.field)], e.message))?;
+    if let Some(per) = s.consensus.as_ref().and_then(|c| c.agents_per_process) {
+        if per == 0 {
+            return Err(c.fail(
+                &[N("consensus"), N("agents_per_process")],
+                "must be at least 1",
+            ));
+        }
+    }
+    if s.consensus_groups().len() > super::MAX_CONSENSUS_PROCESSES {
+        return Err(c.fail(
+            &[N("consensus"), N("agents_per_process")],
+            format!(
+                "{} processes for {} agents: at most {} consensus processes",
+                s.consensus_groups().len(),
+                s.vehicles.len(),
+                super::MAX_CONSENSUS_PROCESSES
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Validates everything that can be checked before a process starts.
 pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioError> {
     let c = Checker { text, origin };

@@ -12,12 +12,13 @@ use std::marker::PhantomData;
 mod table;
 
 pub use table::{
-    Applies, Cadence, Grant, Publisher, Scope, TopicKind, TopicSpec, VehicleSetup, TABLE,
+    Applies, Cadence, Grant, Publisher, Scope, SliceSpec, TopicKind, TopicSpec, VehicleSetup, TABLE,
 };
 
 use crate::msgs::{
-    Ack, AttitudeThrust, AvoidanceState, Clock, Event, Obstacles, Perception, PlanarSteering,
-    RunStats, State, SteeringCommand, TrajectoryReference, VelocityCommand,
+    AccelerationCommand, Ack, AgentState, AttitudeThrust, AvoidanceState, Beacon, Clock,
+    CloudHeader, Event, FlockingState, Obstacles, Perception, PlanarSteering, Point, RunStats,
+    State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
 };
 use crate::scenario::Scenario;
 
@@ -145,9 +146,11 @@ pub struct Topic<T> {
     _t: PhantomData<fn() -> T>,
 }
 
+/// Marker type of a slice topic: `[E]` payload with an `H` user header.
+pub struct Slice<E, H>(PhantomData<fn() -> (E, H)>);
+
 /// Marker type of the point-cloud slice topic (`[Point]` payload + `CloudHeader`).
-#[derive(Debug, Clone, Copy)]
-pub struct Cloud;
+pub type Cloud = Slice<Point, CloudHeader>;
 
 /// A topic with its type erased (for listings and the recorder).
 #[derive(Debug, Clone)]
@@ -219,6 +222,8 @@ pub struct Topics {
     grants: Vec<(String, usize)>,
     /// Names of the custom lockstep participants.
     participants: Vec<String>,
+    /// Processes of the consensus role (`[consensus] agents_per_process`).
+    consensus_groups: usize,
 }
 
 const MAX_SUBSCRIBERS: usize = 16;
@@ -252,6 +257,7 @@ impl Topics {
                 .filter(|p| p.lockstep)
                 .map(|p| p.name.clone())
                 .collect(),
+            consensus_groups: scenario.consensus_groups().len(),
         }
     }
 
@@ -280,9 +286,10 @@ impl Topics {
         self.vehicles
     }
 
-    /// Whether row `spec` exists for vehicle `v` (run-level rows: always).
+    /// Whether row `spec` exists for vehicle `v` (run-level rows: always; a swarm
+    /// row carries the elements of the agents it applies to).
     pub fn applies(&self, spec: &TopicSpec, v: u32) -> bool {
-        spec.scope != Scope::Vehicle
+        matches!(spec.scope, Scope::Run | Scope::Process)
             || self
                 .setups
                 .get(v as usize)
@@ -292,10 +299,21 @@ impl Topics {
     /// Whether built-in `role` publishes some topic of this run (a run-level row, or a
     /// vehicle row that exists for some vehicle).
     pub fn publishes(&self, role: crate::roles::Role) -> bool {
-        TABLE.iter().any(|s| {
-            s.role() == Some(role)
-                && (s.scope != Scope::Vehicle || (0..self.vehicles).any(|v| self.applies(s, v)))
-        })
+        TABLE
+            .iter()
+            .any(|s| s.role() == Some(role) && self.exists(s))
+    }
+
+    /// Whether row `spec` has a topic in this run: run-level and process rows always,
+    /// vehicle and swarm rows when they apply to some vehicle.
+    pub fn exists(&self, spec: &TopicSpec) -> bool {
+        matches!(spec.scope, Scope::Run | Scope::Process)
+            || (0..self.vehicles).any(|v| self.applies(spec, v))
+    }
+
+    /// Processes of the consensus role (each hosts a contiguous range of agents).
+    pub fn consensus_groups(&self) -> usize {
+        self.consensus_groups
     }
 
     /// The row of `kind` that exists for vehicle `v`, if any.
@@ -344,9 +362,13 @@ impl Topics {
 
     /// [`Topics::qos`] of a topic with one message per clock frame.
     fn clock_qos(&self, publishers: usize) -> Qos {
+        let q = self.qos(self.min_period(), publishers);
         Qos {
             buffer: self.clock_buffer(),
-            ..self.qos(self.min_period(), publishers)
+            // Every consensus process follows the clock.
+            max_subscribers: q.max_subscribers + self.consensus_groups,
+            max_nodes: q.max_nodes + self.consensus_groups,
+            ..q
         }
     }
 
@@ -374,6 +396,7 @@ impl Topics {
     /// grants.
     fn spec_qos(&self, spec: &TopicSpec, v: Option<u32>, rel: &str) -> Qos {
         let publishers = match (spec.grant, spec.publisher) {
+            (_, Publisher::Group(_)) => self.consensus_groups.max(1),
             (Grant::Shared, p) => p.builtin_slots() + self.granted(rel),
             (_, p) => p.builtin_slots(),
         };
@@ -387,10 +410,21 @@ impl Topics {
             Cadence::Final => 1000,
         };
         let mut q = self.qos(period, publishers);
+        if matches!(spec.scope, Scope::Run | Scope::Swarm) {
+            // Every consensus process may read run-level and swarm topics (the clock,
+            // the states, the beacons).
+            q.max_subscribers += self.consensus_groups;
+            q.max_nodes += self.consensus_groups;
+        }
         if spec.cadence == Cadence::Sporadic {
             q.buffer = q.buffer.max(64);
         }
-        if spec.slice_header.is_some() {
+        if spec.scope == Scope::Swarm {
+            // One part per publisher per frame: the buffer holds every part of the
+            // frames a consumer may lag.
+            q.buffer *= publishers.max(1);
+            q.max_slice_len = self.vehicles.max(1) as usize;
+        } else if spec.slice.is_some() {
             q.max_subscribers = 8;
             q.max_slice_len = self.max_cloud_points;
         }
@@ -414,7 +448,7 @@ impl Topics {
         };
         let spec = TABLE
             .iter()
-            .find(|s| s.kind == kind && s.scope == scope)
+            .find(|s| s.kind == kind && (s.scope == scope || s.scope == Scope::Swarm))
             .unwrap_or(kind.spec());
         self.of_spec(spec, v, None)
     }
@@ -487,6 +521,26 @@ impl Topics {
         self.of_kind(TopicKind::Avoidance, Some(v))
     }
 
+    /// Every agent's state (`swarm/state`).
+    pub fn swarm_state(&self) -> Topic<Slice<AgentState, SwarmHeader>> {
+        self.of_kind(TopicKind::SwarmState, None)
+    }
+
+    /// Every agent's beacon as sent (`swarm/beacon`).
+    pub fn beacons(&self) -> Topic<Slice<Beacon, SwarmHeader>> {
+        self.of_kind(TopicKind::Beacon, None)
+    }
+
+    /// `(a, α)` of every `nonholonomic_accel` agent (`swarm/acceleration`).
+    pub fn accelerations(&self) -> Topic<Slice<AccelerationCommand, SwarmHeader>> {
+        self.of_kind(TopicKind::Acceleration, None)
+    }
+
+    /// The flocking law's internals (`swarm/flocking`).
+    pub fn flocking(&self) -> Topic<Slice<FlockingState, SwarmHeader>> {
+        self.of_kind(TopicKind::Flocking, None)
+    }
+
     /// Per-vehicle events (mode switches, goal reached, collisions).
     pub fn vehicle_events(&self, v: u32) -> Topic<Event> {
         self.of_kind(TopicKind::Events, Some(v))
@@ -517,6 +571,11 @@ impl Topics {
                 Scope::Process => {
                     for p in &self.participants {
                         out.push(self.of_spec::<()>(spec, None, Some(p)).erased());
+                    }
+                }
+                Scope::Swarm => {
+                    if self.exists(spec) {
+                        out.push(self.of_spec::<()>(spec, None, None).erased());
                     }
                 }
             }

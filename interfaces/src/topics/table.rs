@@ -9,8 +9,9 @@
 //! the chain order in which late outputs are blamed.
 
 use crate::msgs::{
-    Ack, AttitudeThrust, AvoidanceState, Clock, CloudHeader, Event, Obstacles, Perception,
-    PlanarSteering, Point, RunStats, State, SteeringCommand, TrajectoryReference, VelocityCommand,
+    AccelerationCommand, Ack, AgentState, AttitudeThrust, AvoidanceState, Beacon, Clock,
+    CloudHeader, Event, FlockingState, Obstacles, Perception, PlanarSteering, Point, RunStats,
+    State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
 };
 use crate::roles::Role;
 use crate::schema::{fnv1a64, MessageSchema, Schema};
@@ -41,6 +42,14 @@ pub enum TopicKind {
     Stats,
     /// A custom lockstep participant's acknowledgements (`proc/<name>/ack`).
     ProcessAck,
+    /// Every agent's state (`swarm/state`, a slice of `AgentState`).
+    SwarmState,
+    /// Every agent's radio beacon (`swarm/beacon`, a slice of `Beacon`).
+    Beacon,
+    /// `(a, α)` of every `nonholonomic_accel` agent (`swarm/acceleration`).
+    Acceleration,
+    /// The ch8 flocking law's internals per agent and step (`swarm/flocking`).
+    Flocking,
 }
 
 /// Whose topic it is: per run, per vehicle or per custom process.
@@ -52,6 +61,10 @@ pub enum Scope {
     Vehicle,
     /// `proc/{name}/…`: one per custom lockstep participant.
     Process,
+    /// `swarm/…`: one per run, every agent's element in one slice per frame (each
+    /// publisher of a group role sends the part of the agents it hosts; readers join
+    /// the parts, see `msgs::SwarmHeader`). The row's `applies` is decided per agent.
+    Swarm,
 }
 
 /// When a topic carries a message, in frames of the lockstep schedule.
@@ -101,6 +114,11 @@ pub enum Applies {
     Sensing(&'static str),
     /// Runs with this strategy.
     Strategy(&'static str),
+    /// Agents of a swarm run (whose strategy the consensus role serves): they have
+    /// the `swarm/…` rows instead of per-vehicle state, cloud and perception.
+    Swarm,
+    /// Vehicles that are not swarm agents.
+    NotSwarm,
 }
 
 /// What decides a vehicle's topics (see [`Applies`]).
@@ -112,6 +130,8 @@ pub struct VehicleSetup {
     pub sensing: String,
     /// `[strategy] kind`.
     pub strategy: String,
+    /// Its strategy is served by the consensus role (a swarm agent).
+    pub swarm: bool,
 }
 
 impl Applies {
@@ -122,6 +142,8 @@ impl Applies {
             Applies::Model(m) => v.model == m,
             Applies::Sensing(k) => v.sensing == k,
             Applies::Strategy(k) => v.strategy == k,
+            Applies::Swarm => v.swarm,
+            Applies::NotSwarm => !v.swarm,
         }
     }
 }
@@ -136,16 +158,33 @@ pub enum Publisher {
     Roles(&'static [Role]),
     /// The custom participant whose topic it is.
     Participant,
+    /// Every process of a built-in role that runs as a group of processes (the
+    /// consensus role: one publisher slot per process of the group).
+    Group(Role),
 }
 
 impl Publisher {
     /// Built-in publisher slots.
     pub fn builtin_slots(self) -> usize {
         match self {
-            Publisher::Role(_) | Publisher::Participant => 1,
+            Publisher::Role(_) | Publisher::Participant | Publisher::Group(_) => 1,
             Publisher::Roles(r) => r.len(),
         }
     }
+}
+
+/// What makes a row a slice topic: its user header and the names of its recorded
+/// message (ros2msg: the header's fields, then `Element[] field`).
+#[derive(Debug, Clone, Copy)]
+pub struct SliceSpec {
+    /// Schema of the user header.
+    pub header: fn() -> &'static MessageSchema,
+    /// ros2msg name of the recorded message (`aviary_msgs/msg/PointCloud`).
+    pub message: &'static str,
+    /// Name of the element array field (`points`).
+    pub field: &'static str,
+    /// Comment of the array field in the schema text.
+    pub comment: &'static str,
 }
 
 /// One row of the topic table.
@@ -157,8 +196,8 @@ pub struct TopicSpec {
     pub scope: Scope,
     /// Schema of the payload (of one element for slice topics).
     pub schema: fn() -> &'static MessageSchema,
-    /// Schema of the user header of a slice topic (`None`: a fixed-size message).
-    pub slice_header: Option<fn() -> &'static MessageSchema>,
+    /// A slice topic's header and message names (`None`: a fixed-size message).
+    pub slice: Option<SliceSpec>,
     pub publisher: Publisher,
     pub cadence: Cadence,
     pub grant: Grant,
@@ -182,10 +221,15 @@ impl TopicSpec {
 
     /// Layout hash a recording's channel of this row must carry.
     pub fn layout_hash(&self) -> u64 {
-        match self.slice_header {
+        match self.slice {
             None => (self.schema)().layout_hash(),
-            Some(header) => fnv1a64(
-                format!("{}|[{}]", header().canonical(), (self.schema)().canonical()).as_bytes(),
+            Some(slice) => fnv1a64(
+                format!(
+                    "{}|[{}]",
+                    (slice.header)().canonical(),
+                    (self.schema)().canonical()
+                )
+                .as_bytes(),
             ),
         }
     }
@@ -193,7 +237,7 @@ impl TopicSpec {
     /// The role that publishes this output for a vehicle unless it is granted away.
     pub fn role(&self) -> Option<Role> {
         match self.publisher {
-            Publisher::Role(r) => Some(r),
+            Publisher::Role(r) | Publisher::Group(r) => Some(r),
             _ => None,
         }
     }
@@ -206,7 +250,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "clock",
         scope: Scope::Run,
         schema: Clock::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
@@ -220,11 +264,11 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/state",
         scope: Scope::Vehicle,
         schema: State::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::State,
         grant: Grant::No,
-        applies: Applies::Always,
+        applies: Applies::NotSwarm,
         recorded: true,
         lockstep_output: false,
         summary: "ground-truth vehicle state",
@@ -234,11 +278,16 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/cloud",
         scope: Scope::Vehicle,
         schema: Point::schema,
-        slice_header: Some(CloudHeader::schema),
+        slice: Some(SliceSpec {
+            header: CloudHeader::schema,
+            message: "aviary_msgs/msg/PointCloud",
+            field: "points",
+            comment: "[m], sensor frame",
+        }),
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::Camera,
         grant: Grant::No,
-        applies: Applies::Always,
+        applies: Applies::NotSwarm,
         recorded: true,
         lockstep_output: false,
         summary: "sensor points (sensor frame) with the sensor pose",
@@ -248,7 +297,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/obstacles",
         scope: Scope::Vehicle,
         schema: Obstacles::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Sensing),
         cadence: Cadence::Camera,
         grant: Grant::No,
@@ -262,11 +311,11 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/perception",
         scope: Scope::Vehicle,
         schema: Perception::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Sensing),
         cadence: Cadence::Camera,
         grant: Grant::HandOver,
-        applies: Applies::Always,
+        applies: Applies::NotSwarm,
         recorded: true,
         lockstep_output: true,
         summary: "nearest obstacle, d, ḋ and the safe direction",
@@ -276,7 +325,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/reference",
         scope: Scope::Vehicle,
         schema: TrajectoryReference::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::HandOver,
@@ -290,7 +339,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/avoidance",
         scope: Scope::Vehicle,
         schema: AvoidanceState::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::No,
@@ -304,7 +353,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/command",
         scope: Scope::Vehicle,
         schema: AttitudeThrust::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Control),
         cadence: Cadence::Control,
         grant: Grant::HandOver,
@@ -318,7 +367,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/steering",
         scope: Scope::Vehicle,
         schema: SteeringCommand::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::HandOver,
@@ -332,7 +381,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/planar_steering",
         scope: Scope::Vehicle,
         schema: PlanarSteering::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::HandOver,
@@ -346,7 +395,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "v{v}/velocity",
         scope: Scope::Vehicle,
         schema: VelocityCommand::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Planning),
         cadence: Cadence::Planning,
         grant: Grant::HandOver,
@@ -356,15 +405,91 @@ pub const TABLE: &[TopicSpec] = &[
         summary: "velocity u to an integrator vehicle (one publisher)",
     },
     TopicSpec {
+        kind: TopicKind::SwarmState,
+        pattern: "swarm/state",
+        scope: Scope::Swarm,
+        schema: AgentState::schema,
+        slice: Some(SliceSpec {
+            header: SwarmHeader::schema,
+            message: "aviary_msgs/msg/SwarmState",
+            field: "agents",
+            comment: "one per agent of the part, by vehicle index",
+        }),
+        publisher: Publisher::Role(Role::Sim),
+        cadence: Cadence::State,
+        grant: Grant::No,
+        applies: Applies::Swarm,
+        recorded: true,
+        lockstep_output: false,
+        summary: "every agent's ground-truth state (its own navigation data), one slice",
+    },
+    TopicSpec {
+        kind: TopicKind::Beacon,
+        pattern: "swarm/beacon",
+        scope: Scope::Swarm,
+        schema: Beacon::schema,
+        slice: Some(SliceSpec {
+            header: SwarmHeader::schema,
+            message: "aviary_msgs/msg/SwarmBeacons",
+            field: "beacons",
+            comment: "one per agent of the part, by vehicle index",
+        }),
+        publisher: Publisher::Group(Role::Consensus),
+        cadence: Cadence::Planning,
+        grant: Grant::No,
+        applies: Applies::Swarm,
+        recorded: true,
+        lockstep_output: false,
+        summary: "every agent's radio beacon (as sent; the radio model decides delivery)",
+    },
+    TopicSpec {
+        kind: TopicKind::Flocking,
+        pattern: "swarm/flocking",
+        scope: Scope::Swarm,
+        schema: FlockingState::schema,
+        slice: Some(SliceSpec {
+            header: SwarmHeader::schema,
+            message: "aviary_msgs/msg/SwarmFlocking",
+            field: "agents",
+            comment: "one per agent of the part, by vehicle index",
+        }),
+        publisher: Publisher::Group(Role::Consensus),
+        cadence: Cadence::Planning,
+        grant: Grant::No,
+        applies: Applies::Strategy("flocking"),
+        recorded: true,
+        lockstep_output: false,
+        summary: "the ch8 law per agent and step: U_i, f̃, f_α, f_G, f_O, ‖ξ‖, Θ_f and rates",
+    },
+    TopicSpec {
+        kind: TopicKind::Acceleration,
+        pattern: "swarm/acceleration",
+        scope: Scope::Swarm,
+        schema: AccelerationCommand::schema,
+        slice: Some(SliceSpec {
+            header: SwarmHeader::schema,
+            message: "aviary_msgs/msg/SwarmAcceleration",
+            field: "commands",
+            comment: "one per agent of the part, by vehicle index",
+        }),
+        publisher: Publisher::Group(Role::Consensus),
+        cadence: Cadence::Planning,
+        grant: Grant::No,
+        applies: Applies::Model("nonholonomic_accel"),
+        recorded: true,
+        lockstep_output: true,
+        summary: "(a, α) to every nonholonomic_accel agent (one slot per consensus process)",
+    },
+    TopicSpec {
         kind: TopicKind::Events,
         pattern: "v{v}/events",
         scope: Scope::Vehicle,
         schema: Event::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Roles(&[Role::Sim, Role::Planning]),
         cadence: Cadence::Sporadic,
         grant: Grant::Shared,
-        applies: Applies::Always,
+        applies: Applies::NotSwarm,
         recorded: true,
         lockstep_output: false,
         summary: "mode switches, goal reached, collisions",
@@ -374,7 +499,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "events",
         scope: Scope::Run,
         schema: Event::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Roles(&[Role::Sim, Role::Recorder]),
         cadence: Cadence::Sporadic,
         grant: Grant::Shared,
@@ -388,7 +513,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "stats",
         scope: Scope::Run,
         schema: RunStats::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Sim),
         cadence: Cadence::Final,
         grant: Grant::No,
@@ -402,7 +527,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "recorder/ack",
         scope: Scope::Run,
         schema: Ack::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Role(Role::Recorder),
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
@@ -416,7 +541,7 @@ pub const TABLE: &[TopicSpec] = &[
         pattern: "proc/{name}/ack",
         scope: Scope::Process,
         schema: Ack::schema,
-        slice_header: None,
+        slice: None,
         publisher: Publisher::Participant,
         cadence: Cadence::ClockFrames,
         grant: Grant::No,
@@ -432,7 +557,7 @@ pub const TABLE: &[TopicSpec] = &[
 /// [`TopicKind`] to its Rust type, for type-generic code (recorder, replay, resim).
 #[macro_export]
 macro_rules! with_message_type {
-    ($kind:expr, $T:ident => $body:expr, slice => $slice:expr) => {{
+    ($kind:expr, $T:ident => $body:expr, slice $E:ident, $H:ident => $slice:expr) => {{
         use $crate::topics::TopicKind as K;
         match $kind {
             K::Clock => {
@@ -487,7 +612,41 @@ macro_rules! with_message_type {
                 type $T = $crate::msgs::Ack;
                 $body
             }
-            K::Cloud => $slice,
+            K::Cloud => {
+                #[allow(dead_code)]
+                type $E = $crate::msgs::Point;
+                #[allow(dead_code)]
+                type $H = $crate::msgs::CloudHeader;
+                $slice
+            }
+            K::SwarmState => {
+                #[allow(dead_code)]
+                type $E = $crate::msgs::AgentState;
+                #[allow(dead_code)]
+                type $H = $crate::msgs::SwarmHeader;
+                $slice
+            }
+            K::Beacon => {
+                #[allow(dead_code)]
+                type $E = $crate::msgs::Beacon;
+                #[allow(dead_code)]
+                type $H = $crate::msgs::SwarmHeader;
+                $slice
+            }
+            K::Acceleration => {
+                #[allow(dead_code)]
+                type $E = $crate::msgs::AccelerationCommand;
+                #[allow(dead_code)]
+                type $H = $crate::msgs::SwarmHeader;
+                $slice
+            }
+            K::Flocking => {
+                #[allow(dead_code)]
+                type $E = $crate::msgs::FlockingState;
+                #[allow(dead_code)]
+                type $H = $crate::msgs::SwarmHeader;
+                $slice
+            }
         }
     }};
 }
@@ -568,7 +727,7 @@ mod tests {
     fn patterns_fill_and_match_back() {
         for spec in TABLE {
             let (v, name) = match spec.scope {
-                Scope::Run => (None, None),
+                Scope::Run | Scope::Swarm => (None, None),
                 Scope::Vehicle => (Some(12), None),
                 Scope::Process => (None, Some("geofence")),
             };
@@ -588,7 +747,7 @@ mod tests {
     #[test]
     fn every_kind_has_a_row_and_its_type() {
         for spec in TABLE {
-            let size = crate::with_message_type!(spec.kind, T => std::mem::size_of::<T>(), slice => std::mem::size_of::<Point>());
+            let size = crate::with_message_type!(spec.kind, T => std::mem::size_of::<T>(), slice E, H => std::mem::size_of::<E>());
             assert_eq!(size, (spec.schema)().size, "{:?}", spec.kind);
             assert_eq!(spec.kind.spec().kind, spec.kind);
         }

@@ -17,6 +17,8 @@ pub const NONHOLONOMIC3D: &str = "nonholonomic3d";
 pub const UNICYCLE: &str = "unicycle";
 /// `kind` of the single integrator (thesis ch9).
 pub const INTEGRATOR: &str = "integrator";
+/// `[vehicles.model] kind` of the second-order nonholonomic model of thesis ch8.
+pub const NONHOLONOMIC_ACCEL: &str = "nonholonomic_accel";
 
 /// The physical parameters of a scenario's quadrotor preset.
 pub fn preset_params(p: Preset) -> QuadrotorParams {

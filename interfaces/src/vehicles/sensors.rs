@@ -327,6 +327,10 @@ impl Scenario {
         let Some(cfg) = self.vehicles.get(v) else {
             return Ok(Vec::new());
         };
+        if self.is_swarm() {
+            // A swarm agent senses through its proximity sensor (`swarm/state`).
+            return Ok(Vec::new());
+        }
         if cfg.sensors.is_empty() {
             return Ok(vec![SensorConfig::DepthCamera(cfg.camera.clone())]);
         }
@@ -366,6 +370,10 @@ impl Scenario {
     /// Cloud rate of vehicle `v` [Hz] (its sensors' common rate; the camera's when the
     /// sensors do not parse, which `aviary check` refuses before anything runs).
     pub fn cloud_rate_hz(&self, v: usize) -> f64 {
+        if self.is_swarm() {
+            // No cloud: its schedule is the state's, so it adds no clock frames.
+            return self.rates.state_hz;
+        }
         match self.sensors(v) {
             Ok(s) if !s.is_empty() => s[0].rate_hz(),
             _ => self.vehicles.get(v).map_or(30.0, |c| c.camera.rate_hz),

@@ -31,8 +31,18 @@ fn field_offsets_and_sizes_tile_the_struct_without_gaps() {
 #[test]
 fn every_message_starts_with_the_header() {
     for s in all_schemas() {
-        // Element types nested in messages, not messages.
-        if matches!(s.short_name(), "Header" | "Point" | "FittedEllipsoid") {
+        // Element types nested in messages or slices, not messages (a slice's
+        // header carries the `Header`).
+        if matches!(
+            s.short_name(),
+            "Header"
+                | "Point"
+                | "FittedEllipsoid"
+                | "AgentState"
+                | "Beacon"
+                | "AccelerationCommand"
+                | "FlockingState"
+        ) {
             continue;
         }
         let first = &s.fields[0];

@@ -118,7 +118,14 @@ impl FoxgloveConverter {
             channels::channel::<SceneUpdate>("/foxglove/scene"),
             channels::channel::<Log>("/foxglove/log"),
         ];
-        let vehicles = (0..scenario.vehicles.len())
+        // Swarm agents have no per-vehicle topics (their states are one `swarm/state`
+        // slice): no per-vehicle channels either.
+        let per_vehicle = if scenario.is_swarm() {
+            0
+        } else {
+            scenario.vehicles.len()
+        };
+        let vehicles = (0..per_vehicle)
             .map(|v| {
                 let setup = scenario.vehicle_setup(v);
                 let has = |k: TopicKind| k.spec().applies.holds(&setup);

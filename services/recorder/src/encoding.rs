@@ -26,27 +26,80 @@ pub fn decode_cdr<T: PlainOldDataWithoutPadding>(bytes: &[u8]) -> Option<T> {
     from_bytes(&bytes[4..])
 }
 
+/// Padding after the `u32` count of a slice of `E` (CDR aligns the first element's
+/// first field, which is its most-aligned one: the slice element rule of
+/// `aviary_interfaces::msgs::SwarmHeader`), counted from the end of the 4-byte
+/// encapsulation header.
+pub fn slice_padding<E, H>() -> usize {
+    let at = size_of::<H>() + 4;
+    at.next_multiple_of(align_of::<E>()) - at
+}
+
+/// CDR bytes of a slice message: header + `H` + `u32` count + padding to the
+/// element alignment + the elements (for `[Point]` clouds, 4-byte fields only, no
+/// padding).
+pub fn encode_slice_cdr<E: PlainOldDataWithoutPadding, H: PlainOldDataWithoutPadding>(
+    header: &H,
+    elements: &[E],
+    out: &mut Vec<u8>,
+) {
+    out.clear();
+    let pad = slice_padding::<E, H>();
+    out.reserve(4 + size_of::<H>() + 4 + pad + size_of_val(elements));
+    out.extend_from_slice(&CDR_HEADER);
+    out.extend_from_slice(as_bytes(header));
+    out.extend_from_slice(&(elements.len() as u32).to_le_bytes());
+    out.extend(std::iter::repeat_n(0u8, pad));
+    out.extend_from_slice(slice_as_bytes(elements));
+}
+
+/// Splits what [`encode_slice_cdr`] wrote into the header and the element bytes
+/// (`count` elements of `size_of::<E>()` each); `None` when malformed.
+pub fn decode_slice_cdr<E: PlainOldDataWithoutPadding, H: PlainOldDataWithoutPadding>(
+    bytes: &[u8],
+) -> Option<(H, &[u8], usize)> {
+    if bytes.len() < 4 || bytes[..4] != CDR_HEADER {
+        return None;
+    }
+    let body = &bytes[4..];
+    let hsize = size_of::<H>();
+    let header: H = from_bytes(body.get(..hsize)?)?;
+    let n = u32::from_le_bytes(body.get(hsize..hsize + 4)?.try_into().ok()?) as usize;
+    let start = hsize + 4 + slice_padding::<E, H>();
+    let raw = body.get(start..start.checked_add(n.checked_mul(size_of::<E>())?)?)?;
+    Some((header, raw, n))
+}
+
 /// CDR bytes of a cloud: header + `CloudHeader` + `u32` count + points. `Point` has
 /// only 4-byte fields, so no alignment padding follows the count.
 pub fn encode_cloud_cdr(header: &CloudHeader, points: &[Point], out: &mut Vec<u8>) {
-    out.clear();
-    out.reserve(4 + size_of::<CloudHeader>() + 4 + size_of_val(points));
-    out.extend_from_slice(&CDR_HEADER);
-    out.extend_from_slice(as_bytes(header));
-    out.extend_from_slice(&(points.len() as u32).to_le_bytes());
-    out.extend_from_slice(slice_as_bytes(points));
+    encode_slice_cdr(header, points, out)
+}
+
+/// ros2msg schema text of a slice message of elements `E` (row `slice`): the header's
+/// fields followed by `E[] <field>`.
+pub fn slice_schema_text(
+    element: &'static aviary_interfaces::schema::MessageSchema,
+    slice: &aviary_interfaces::topics::SliceSpec,
+) -> String {
+    let h = (slice.header)();
+    let mut out = h.ros2_fields();
+    let pkg = element.ros2_schema_name().replace("/msg/", "/");
+    out.push_str(&format!("{pkg}[] {}  # {}\n", slice.field, slice.comment));
+    let mut deps = h.dependencies();
+    deps.push(element);
+    ros2_dependency_text(&mut out, &deps);
+    out
 }
 
 /// ros2msg schema text of the cloud message (`aviary_msgs/msg/PointCloud`): the
 /// `CloudHeader` fields followed by `Point[] points`.
 pub fn cloud_schema_text() -> String {
-    let h = CloudHeader::schema();
-    let mut out = h.ros2_fields();
-    out.push_str("aviary_msgs/Point[] points  # [m], sensor frame\n");
-    let mut deps = h.dependencies();
-    deps.push(Point::schema());
-    ros2_dependency_text(&mut out, &deps);
-    out
+    let spec = aviary_interfaces::topics::TopicKind::Cloud.spec();
+    match &spec.slice {
+        Some(slice) => slice_schema_text(Point::schema(), slice),
+        None => String::new(),
+    }
 }
 
 /// Layout hash of the cloud message (header and element layouts).

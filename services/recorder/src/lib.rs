@@ -14,6 +14,9 @@ pub mod encoding;
 pub mod sequence;
 pub mod writer;
 
-pub use encoding::{cloud_schema_text, decode_cdr, encode_cdr, encode_cloud_cdr, CDR_HEADER};
+pub use encoding::{
+    cloud_schema_text, decode_cdr, decode_slice_cdr, encode_cdr, encode_cloud_cdr,
+    encode_slice_cdr, slice_padding, slice_schema_text, CDR_HEADER,
+};
 pub use sequence::{SequenceGap, SequenceTracker};
 pub use writer::{ChannelSpec, EncodedChannelSpec, McapRecorder, RecorderError};

@@ -9,18 +9,20 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use aviary_foxglove::FoxgloveConverter;
 use aviary_interfaces::bus::{
-    exit_on_error, waitset, CloudSubscriber, ProcessContext, Subscriber, WaitOutcome, Waiter,
+    exit_on_error, waitset, ProcessContext, SliceData, SliceSubscriber, Subscriber, WaitOutcome,
+    Waiter,
 };
 use aviary_interfaces::msgs::{
-    event_kind, Ack, CloudHeader, Event, Header, Point, Stamped, RUN_LEVEL,
+    event_kind, Ack, CloudHeader, Event, Header, Point, Stamped, SwarmHeader, RUN_LEVEL,
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::schema::{ros2msg_text, Schema};
-use aviary_interfaces::topics::{AnyTopic, Cloud, TopicKind};
+use aviary_interfaces::swarm_join::{SliceElement, SliceHeader, SwarmJoin};
+use aviary_interfaces::topics::{AnyTopic, Scope, Slice, TopicKind};
 use aviary_interfaces::with_message_type;
 use aviary_interfaces::zero_copy::PlainOldDataWithoutPadding;
 use aviary_recorder::{
-    cloud_schema_text, encode_cdr, encode_cloud_cdr, ChannelSpec, EncodedChannelSpec, McapRecorder,
+    encode_cdr, encode_slice_cdr, slice_schema_text, ChannelSpec, EncodedChannelSpec, McapRecorder,
     RecorderError, SequenceTracker, CDR_HEADER,
 };
 
@@ -173,27 +175,102 @@ where
     }
 }
 
-/// A recorded point-cloud channel.
-struct RecordedCloud {
-    sub: CloudSubscriber,
+/// A recorded slice channel (a point cloud, or a swarm topic whose parts are joined
+/// into one message per frame, so the file is the same for any grouping).
+struct RecordedSlice<E: SliceData, H: SliceData> {
+    sub: SliceSubscriber<E, H>,
     channel: u16,
     name: String,
+    kind: TopicKind,
     vehicle: Option<u32>,
+    /// Swarm topics: the parts of the frames not yet complete.
+    join: Option<std::cell::RefCell<SwarmJoin<E>>>,
+    /// Joined messages written (their `seq`).
+    joined: std::cell::Cell<u64>,
 }
 
-impl Drain for RecordedCloud {
+impl<E, H> RecordedSlice<E, H>
+where
+    E: SliceData + SliceElement + PlainOldDataWithoutPadding,
+    H: SliceData + SliceHeader + PlainOldDataWithoutPadding + AsSwarm,
+{
+    fn write(&self, sink: &mut Sink, h: &H, elements: &[E]) -> Result<()> {
+        let seq = h.header().seq;
+        encode_slice_cdr(h, elements, &mut sink.buf);
+        sink.mcap
+            .write(self.channel, seq, h.header().stamp_ns, &sink.buf)?;
+        if let Some(fox) = &mut sink.fox {
+            match (H::as_cloud(h), E::as_points(elements), self.vehicle) {
+                (Some(ch), Some(pts), Some(v)) => fox.cloud(&mut sink.mcap, v, ch, pts)?,
+                _ => fox.message(
+                    &mut sink.mcap,
+                    self.kind,
+                    None,
+                    h.header().stamp_ns,
+                    &sink.buf,
+                )?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Downcasts of the slice types the Foxglove converter knows.
+trait AsSwarm: Sized {
+    fn as_cloud(h: &Self) -> Option<&CloudHeader>;
+    fn as_swarm(h: &Self) -> Option<&SwarmHeader>;
+    fn from_swarm(h: SwarmHeader) -> Option<Self>;
+}
+
+impl AsSwarm for CloudHeader {
+    fn as_cloud(h: &Self) -> Option<&CloudHeader> {
+        Some(h)
+    }
+    fn as_swarm(_: &Self) -> Option<&SwarmHeader> {
+        None
+    }
+    fn from_swarm(_: SwarmHeader) -> Option<Self> {
+        None
+    }
+}
+
+impl AsSwarm for SwarmHeader {
+    fn as_cloud(_: &Self) -> Option<&CloudHeader> {
+        None
+    }
+    fn as_swarm(h: &Self) -> Option<&SwarmHeader> {
+        Some(h)
+    }
+    fn from_swarm(h: SwarmHeader) -> Option<Self> {
+        Some(h)
+    }
+}
+
+impl<E, H> Drain for RecordedSlice<E, H>
+where
+    E: SliceData + SliceElement + PlainOldDataWithoutPadding,
+    H: SliceData + SliceHeader + PlainOldDataWithoutPadding + AsSwarm,
+{
     fn drain(&self, sink: &mut Sink) -> Result<()> {
         loop {
             let mut res = Ok(());
-            let got = self.sub.receive_with(|h, pts| {
+            let got = self.sub.receive_with_origin(|origin, h, elements| {
                 res = (|| -> Result<()> {
                     sink.seq
-                        .observe(self.channel, &self.name, 0, h.header.seq)?;
-                    encode_cloud_cdr(h, pts, &mut sink.buf);
-                    sink.mcap
-                        .write(self.channel, h.header.seq, h.header.stamp_ns, &sink.buf)?;
-                    if let (Some(fox), Some(v)) = (&mut sink.fox, self.vehicle) {
-                        fox.cloud(&mut sink.mcap, v, h, pts)?;
+                        .observe(self.channel, &self.name, origin, h.header().seq)?;
+                    let (Some(join), Some(sh)) = (&self.join, H::as_swarm(h)) else {
+                        return self.write(sink, h, elements);
+                    };
+                    let joined = join
+                        .borrow_mut()
+                        .push(sh, elements)
+                        .with_context(|| format!("joining the parts of `{}`", self.name))?;
+                    if let Some((mut whole, all)) = joined {
+                        whole.header.seq = self.joined.get();
+                        self.joined.set(self.joined.get() + 1);
+                        if let Some(wh) = H::from_swarm(whole) {
+                            self.write(sink, &wh, &all)?;
+                        }
                     }
                     Ok(())
                 })();
@@ -214,25 +291,32 @@ fn open_any(
 ) -> Result<Box<dyn Drain>> {
     with_message_type!(topic.kind, T => {
         Ok(Box::new(open(ctx, &topic.typed::<T>(), mcap)?) as Box<dyn Drain>)
-    }, slice => {
-        let ct = topic.typed::<Cloud>();
-        let sub = ctx.bus.cloud_subscriber(&ct)?;
+    }, slice E, H => {
+        let st = topic.typed::<Slice<E, H>>();
+        let sub = ctx.bus.slice_subscriber(&st)?;
+        let spec = topic.kind.spec();
+        let slice = spec.slice.context("a slice row without its slice spec")?;
         let channel = mcap.add_channel(&ChannelSpec {
-            topic: ct.channel.clone(),
-            schema_name: "aviary_msgs/msg/PointCloud".to_string(),
-            schema_text: cloud_schema_text(),
-            type_name: format!(
-                "[{}] + {}",
-                Point::schema().type_name,
-                CloudHeader::schema().type_name
-            ),
-            layout_hash: topic.kind.spec().layout_hash(),
+            topic: st.channel.clone(),
+            schema_name: slice.message.to_string(),
+            schema_text: slice_schema_text(E::schema(), &slice),
+            type_name: format!("[{}] + {}", E::schema().type_name, H::schema().type_name),
+            layout_hash: spec.layout_hash(),
         })?;
-        Ok(Box::new(RecordedCloud {
+        let join = (spec.scope == Scope::Swarm).then(|| {
+            std::cell::RefCell::new(SwarmJoin::new(
+                ctx.topics.vehicles(),
+                ctx.scenario.lockstep.max_lag_frames as usize + 16,
+            ))
+        });
+        Ok(Box::new(RecordedSlice::<E, H> {
             sub,
             channel,
-            name: ct.channel.clone(),
-            vehicle: ct.vehicle,
+            name: st.channel.clone(),
+            kind: topic.kind,
+            vehicle: st.vehicle,
+            join,
+            joined: std::cell::Cell::new(0),
         }) as Box<dyn Drain>)
     })
 }

@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 
 use aviary_interfaces::bus::{Bus, Waiter};
 use aviary_interfaces::roles::Role;
-use aviary_interfaces::scenario::{ProcessSpec, PROCESS_ID_BASE};
+use aviary_interfaces::roles::GROUP_ID_BASE;
+use aviary_interfaces::scenario::{ProcessSpec, Scenario, PROCESS_ID_BASE};
 use aviary_interfaces::topics::RunName;
 
 /// What a member of the group is.
@@ -141,6 +142,42 @@ pub fn role_launch(
         args,
         env: Vec::new(),
     })
+}
+
+/// How to start `role` for `scenario`, with the ready-event id of each launch: one
+/// process, or for the consensus role one per agent group (`--group g`, named after
+/// the agents it hosts).
+pub fn role_launches(
+    role: Role,
+    run: &RunName,
+    scenario: &Scenario,
+    scenario_path: &Path,
+    output: &Path,
+    no_foxglove: bool,
+) -> Result<Vec<(Launch, u64)>, SpawnError> {
+    let one = role_launch(role, run, scenario_path, output, no_foxglove)?;
+    if role != Role::Consensus {
+        return Ok(vec![(one, role.id() as u64)]);
+    }
+    Ok(scenario
+        .consensus_groups()
+        .into_iter()
+        .enumerate()
+        .map(|(g, (first, count))| {
+            let mut l = one.clone();
+            l.name = group_member_name(g, first, count);
+            l.args.extend(["--group".to_string(), g.to_string()]);
+            (l, (GROUP_ID_BASE + g) as u64)
+        })
+        .collect())
+}
+
+/// The name of consensus process `g` hosting agents `[first, first + count)`.
+pub fn group_member_name(g: usize, first: u32, count: u32) -> String {
+    format!(
+        "consensus process {g} (agents {first}–{})",
+        first + count.saturating_sub(1)
+    )
 }
 
 /// Resolves a custom process's program: a path if it contains `/` (relative to the

@@ -276,7 +276,7 @@ impl InProcessGroup {
             &self.sim.world,
             self.frame,
             stamp,
-            self.goal_tolerance,
+            &|_| self.goal_tolerance,
         );
         if found.goal_reached {
             self.end.goal_reached(self.frame);

@@ -370,7 +370,7 @@ impl RecordedChannel {
                     key,
                 })
         };
-        if spec.slice_header.is_none() {
+        if spec.slice.is_none() {
             let recorded = meta(TYPE_NAME_KEY)?;
             if recorded != spec.type_name() {
                 return Err(ChannelCheckError::Type {
@@ -480,7 +480,7 @@ mod tests {
     #[test]
     fn a_channel_passes_with_its_rows_type_and_layout_only() {
         for spec in TABLE {
-            if spec.slice_header.is_some() {
+            if spec.slice.is_some() {
                 // The recorder names a slice topic's type after its element and header;
                 // its layout hash covers both.
                 assert_eq!(

@@ -10,13 +10,13 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use aviary_interfaces::bus::{remove_run_resources, waitset, Bus, WaitOutcome, Waiter};
-use aviary_interfaces::msgs::{Clock, CloudHeader, Point, Stamped};
+use aviary_interfaces::bus::{remove_run_resources, waitset, Bus, SliceData, WaitOutcome, Waiter};
+use aviary_interfaces::msgs::{Clock, Stamped};
 use aviary_interfaces::scenario::{Scenario, PROCESS_ID_BASE};
 use aviary_interfaces::schema::Schema;
 use aviary_interfaces::topics::{RunName, Topic, TopicKind, Topics};
 use aviary_interfaces::zero_copy::{from_bytes, PlainOldDataWithoutPadding, ZeroCopySend};
-use aviary_recorder::decode_cdr;
+use aviary_recorder::{decode_cdr, decode_slice_cdr};
 
 use crate::attach::with_attached;
 use crate::group::{describe_exit, exit_event_name, process_launch, Group, MemberKind};
@@ -122,33 +122,23 @@ where
     }))
 }
 
-fn cloud(bus: &Bus, topic: &Topic<aviary_interfaces::topics::Cloud>) -> Result<Sink> {
-    let mut p = bus.cloud_publisher(topic)?;
+/// Replays a slice channel (a cloud, or a joined swarm topic: one whole part per
+/// frame, which readers join like any grouping).
+fn slice<E, H>(bus: &Bus, topic: &Topic<aviary_interfaces::topics::Slice<E, H>>) -> Result<Sink>
+where
+    E: SliceData + PlainOldDataWithoutPadding,
+    H: SliceData + Stamped + PlainOldDataWithoutPadding,
+{
+    let mut p = bus.slice_publisher(topic)?;
     let channel = topic.channel.clone();
-    let hsize = std::mem::size_of::<CloudHeader>();
-    let psize = std::mem::size_of::<Point>();
-    let mut points: Vec<[f32; 3]> = Vec::new();
+    let esize = std::mem::size_of::<E>();
+    let mut elements: Vec<E> = Vec::new();
     Ok(Box::new(move |data: &[u8]| {
-        let body = data.get(4..).unwrap_or_default();
-        let malformed = || format!("a cloud on `{channel}` is malformed");
-        let header = body
-            .get(..hsize)
-            .and_then(from_bytes::<CloudHeader>)
-            .with_context(malformed)?;
-        let n = body
-            .get(hsize..hsize + 4)
-            .and_then(|b| b.try_into().ok())
-            .map(u32::from_le_bytes)
-            .with_context(malformed)? as usize;
-        let raw = body
-            .get(hsize + 4..hsize + 4 + n * psize)
-            .with_context(malformed)?;
-        points.clear();
-        points.extend(
-            raw.chunks_exact(psize)
-                .filter_map(|c| from_bytes::<Point>(c).map(|p| [p.x, p.y, p.z])),
-        );
-        p.publish_verbatim(header, &points)?;
+        let (header, raw, _) = decode_slice_cdr::<E, H>(data)
+            .with_context(|| format!("a message on `{channel}` is malformed"))?;
+        elements.clear();
+        elements.extend(raw.chunks_exact(esize).filter_map(from_bytes::<E>));
+        p.send_verbatim(header, &elements)?;
         Ok(())
     }))
 }
@@ -178,7 +168,7 @@ fn sinks(
         let topic = topics.of_spec::<()>(spec, v, process.as_deref()).erased();
         let sink = aviary_interfaces::with_message_type!(spec.kind, T => {
             fixed(bus, &topic.typed::<T>())?
-        }, slice => cloud(bus, &topic.typed())?);
+        }, slice E, H => slice::<E, H>(bus, &topic.typed())?);
         out.insert(ch.clone(), sink);
     }
     Ok(out)

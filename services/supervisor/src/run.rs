@@ -15,10 +15,10 @@ use aviary_interfaces::bus::{
 use aviary_interfaces::msgs::{event_kind, RUN_LEVEL};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::{Scenario, PROCESS_ID_BASE};
-use aviary_interfaces::topics::{RunName, Topics};
+use aviary_interfaces::topics::{RunName, TopicKind, Topics};
 
 use crate::group::{
-    describe_exit, exit_event_name, process_launch, role_launch, Group, MemberKind,
+    describe_exit, exit_event_name, process_launch, role_launches, Group, MemberKind,
 };
 use crate::manifest::RunManifest;
 use crate::summary::{summarize, RunSummary};
@@ -26,10 +26,11 @@ use crate::view::view_launch;
 
 /// Built-in roles in start order (the sim last: it waits for the start signal); a run
 /// spawns those its scenario needs ([`group_roles`]).
-pub const ROLES: [Role; 5] = [
+pub const ROLES: [Role; 6] = [
     Role::Recorder,
     Role::Sensing,
     Role::Planning,
+    Role::Consensus,
     Role::Control,
     Role::Sim,
 ];
@@ -119,6 +120,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
     let child_exit = bus.listener(&exit_event_name(run))?;
     let run_events = bus.subscriber(&topics.run_events())?;
     let vehicle_events = (0..topics.vehicles())
+        .filter(|v| topics.vehicle_spec(TopicKind::Events, *v).is_some())
         .map(|v| bus.subscriber(&topics.vehicle_events(v)))
         .collect::<Result<Vec<_>, _>>()?;
     let clock = bus.subscriber(&topics.clock())?;
@@ -159,15 +161,25 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         eprintln!("aviary: spawned view (pid {pid})");
         roles.push(Role::View);
     }
+    // Every role process with the id of its ready notification.
+    let mut role_ids: Vec<(String, u64)> = Vec::new();
+    if roles.contains(&Role::View) {
+        role_ids.push((Role::View.to_string(), Role::View.id() as u64));
+    }
     for role in roles.iter().copied().filter(|r| *r != Role::View) {
-        let pid = group.spawn(role_launch(
+        for (launch, id) in role_launches(
             role,
             run,
+            scenario,
             &scenario_path,
             req.output,
             req.no_foxglove,
-        )?)?;
-        eprintln!("aviary: spawned {role} (pid {pid})");
+        )? {
+            let name = launch.name.clone();
+            let pid = group.spawn(launch)?;
+            eprintln!("aviary: spawned {name} (pid {pid})");
+            role_ids.push((name, id));
+        }
     }
 
     let progress = if std::io::stderr().is_terminal() {
@@ -207,7 +219,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         // Readiness: roles first, then the custom processes (whose topics exist by
         // then), then the start signal.
         if !started {
-            let roles_ready = roles.iter().all(|r| ready_ids.contains(&(r.id() as u64)));
+            let roles_ready = role_ids.iter().all(|(_, id)| ready_ids.contains(id));
             if roles_ready && !processes_spawned {
                 for (i, p) in scenario.processes.iter().enumerate() {
                     let pid = group.spawn(process_launch(p, i, run, &scenario_path)?)?;
@@ -222,13 +234,13 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                 started = true;
                 eprintln!(
                     "aviary: all {} processes ready; running",
-                    roles.len() + scenario.processes.len()
+                    role_ids.len() + scenario.processes.len()
                 );
             } else if Instant::now() > startup_deadline {
-                let mut missing: Vec<String> = roles
+                let mut missing: Vec<String> = role_ids
                     .iter()
-                    .filter(|r| !ready_ids.contains(&(r.id() as u64)))
-                    .map(|r| r.to_string())
+                    .filter(|(_, id)| !ready_ids.contains(id))
+                    .map(|(name, _)| name.clone())
                     .collect();
                 if processes_spawned {
                     missing.extend(
@@ -346,7 +358,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                 }
             }
             let who = match m.kind {
-                MemberKind::Role(r) => r.to_string(),
+                MemberKind::Role(_) => m.name.clone(),
                 MemberKind::Process { .. } => format!("process `{}`", m.name),
             };
             let what = format!(
@@ -433,7 +445,27 @@ fn report(scenario: &Scenario, output: &Path, abort: Option<Abort>) -> Result<bo
 
 fn print_summary(s: &RunSummary, scenario: &Scenario, output: &Path) {
     println!("== {} ==", scenario.name);
-    for v in &s.vehicles {
+    // A swarm prints one line per agent only while that stays readable.
+    let lines = if s.swarm.is_some() { 20 } else { usize::MAX };
+    if s.vehicles.len() > lines {
+        let reached = s
+            .vehicles
+            .iter()
+            .filter(|v| v.goal_reached_s.is_some())
+            .count();
+        let clearance = s
+            .vehicles
+            .iter()
+            .map(|v| v.min_clearance)
+            .fold(f64::INFINITY, f64::min);
+        let collisions: u64 = s.vehicles.iter().map(|v| v.collisions).sum();
+        println!(
+            "  {} agents: {reached} reached the goal region, min clearance {clearance:.3} m (d_safe {:.3} m), collisions {collisions}",
+            s.vehicles.len(),
+            scenario.success.min_clearance,
+        );
+    }
+    for v in s.vehicles.iter().take(lines) {
         println!(
             "  {}: goal {}, min clearance {:.3} m (d_safe {:.3} m), collisions {}, path {:.2} m, mode switches {}",
             v.name,
@@ -450,6 +482,19 @@ fn print_summary(s: &RunSummary, scenario: &Scenario, output: &Path) {
     }
     if let Some(t) = s.mission_time_s() {
         println!("  mission time: {t:.2} s");
+    }
+    if let Some(w) = &s.swarm {
+        println!(
+            "  swarm: min inter-agent distance {:.3} m (t = {:.1} s), graph {}, min λ2 {}; at the end: formation error {:.3} m, velocity spread {:.3} m/s, {} of {} in the goal region",
+            w.min_distance,
+            w.min_distance_at_s,
+            if w.always_connected { "connected throughout".to_string() } else { format!("disconnected at t = {:.1} s", w.disconnected_at_s.unwrap_or(0.0)) },
+            w.min_lambda2.map_or_else(|| "not computed (> 200 agents)".to_string(), |l| format!("{l:.3} ({} frames)", w.lambda2_frames)),
+            w.final_formation_error,
+            w.final_velocity_spread,
+            w.final_in_goal,
+            s.vehicles.len(),
+        );
     }
     if let Some(st) = &s.stats {
         let frames = st.frames.max(1) as f64;

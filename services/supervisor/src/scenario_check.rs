@@ -1,6 +1,7 @@
 //! The whole validation of a scenario: the scenario layer's own checks
 //! ([`Scenario::from_toml_str`]), then every crate's validation of the sections it owns
-//! (vehicle models and sensors by the sim, `[sensing]` by sensing, `[strategy]` by planning, `[control]` by
+//! (vehicle models and sensors by the sim, `[sensing]` by sensing, `[strategy]` by planning —
+//! or by consensus in a swarm run —, `[control]` by
 //! control). `aviary check`, `aviary run`,
 //! attach files and `resim --set` all go through here, so nothing they accept fails
 //! validation after the processes are spawned.
@@ -15,7 +16,11 @@ use aviary_sim::models::{model_path, Nonholonomic3dConfig};
 pub fn check(scenario: &Scenario) -> Result<(), ScenarioError> {
     aviary_sim::models::check(scenario)?;
     aviary_sensing::pipelines::check(scenario)?;
-    aviary_planning::strategies::check(scenario)?;
+    if aviary_consensus::laws::serves(scenario) || scenario.is_swarm() {
+        aviary_consensus::laws::check(scenario)?;
+    } else {
+        aviary_planning::strategies::check(scenario)?;
+    }
     aviary_control::controllers::check(scenario)?;
     commands_fit_the_models(scenario)?;
     Ok(())
@@ -88,7 +93,23 @@ mod tests {
             aviary_sim::models::build(s, v).map_err(|e| e.to_string())?;
         }
         aviary_sensing::pipelines::build(s).map_err(|e| e.to_string())?;
-        aviary_planning::strategies::check_node(s).map_err(|e| e.to_string())?;
+        if aviary_consensus::laws::serves(s) {
+            let setup = aviary_consensus::laws::flocking_setup(s).map_err(|e| e.to_string())?;
+            let n = s.vehicles.len() as u32;
+            for (first, count) in s.consensus_groups() {
+                aviary_consensus::consensus_node::ConsensusNode::new(
+                    &setup,
+                    first,
+                    count,
+                    n,
+                    s.period_frames(s.rates.planning_hz),
+                    16,
+                )
+                .map_err(|e| e.to_string())?;
+            }
+        } else {
+            aviary_planning::strategies::check_node(s).map_err(|e| e.to_string())?;
+        }
         // Each role accepts a V̄ above the model's V_max on its own; the sim then
         // refuses every command the planner sends (a fault after spawn).
         commands_fit_the_models(s).map_err(|e| e.to_string())?;

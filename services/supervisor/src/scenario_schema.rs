@@ -32,7 +32,7 @@ struct Slot {
     bare_kind: bool,
 }
 
-const SECTIONS: [Slot; 5] = [
+const SECTIONS: [Slot; 6] = [
     Slot {
         pointer: "/$defs/VehicleConfig/properties/model",
         name: "vehicles.model",
@@ -54,7 +54,17 @@ const SECTIONS: [Slot; 5] = [
     Slot {
         pointer: "/properties/strategy",
         name: "strategy",
-        entries: || aviary_planning::strategies::STRATEGIES.to_vec(),
+        entries: || {
+            let mut all = aviary_planning::strategies::STRATEGIES.to_vec();
+            all.extend_from_slice(aviary_consensus::laws::LAWS);
+            all
+        },
+        bare_kind: false,
+    },
+    Slot {
+        pointer: "/$defs/SwarmConfig/properties/model",
+        name: "swarm.model",
+        entries: aviary_sim::models::entries,
         bare_kind: false,
     },
     Slot {
@@ -517,6 +527,17 @@ mod tests {
                 for e in (slot.entries)() {
                     let table = json!({ "kind": e.kind });
                     let value = if wrap { json!([table]) } else { table };
+                    // A swarm's model sits in a whole `[swarm]` table.
+                    let (at, value) = if key == "swarm.model" {
+                        let swarm = json!({
+                            "count": 2, "start_min": [0.0, 0.0, 0.0],
+                            "start_max": [9.0, 9.0, 9.0], "goal": [20.0, 0.0, 0.0],
+                            "goal_radius": 5.0, "model": value,
+                        });
+                        ("/swarm".to_string(), swarm)
+                    } else {
+                        (at.clone(), value)
+                    };
                     let doc = edited(&at, Some(value));
                     let errs = errors(&v, &doc);
                     let table = format!("{draft}: [{key}] kind = {}", e.kind);

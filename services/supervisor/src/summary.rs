@@ -4,10 +4,15 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use aviary_interfaces::msgs::{event_kind, Event, RunStats, State, STATUS_COLLIDING};
+use aviary_consensus::swarm_metrics::{algebraic_connectivity, frame_metrics};
+use aviary_consensus::Neighbours;
+use aviary_interfaces::msgs::{
+    event_kind, AgentState, Event, RunStats, State, SwarmHeader, STATUS_COLLIDING,
+};
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::{parse_relative, TopicKind};
-use aviary_recorder::decode_cdr;
+use aviary_interfaces::zero_copy::from_bytes;
+use aviary_recorder::{decode_cdr, decode_slice_cdr};
 
 /// Reading a recording failed.
 #[derive(Debug, thiserror::Error)]
@@ -41,10 +46,36 @@ pub struct VehicleSummary {
     pub mode_switches: u64,
 }
 
+/// Swarm outcome, from every recorded `swarm/state` frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwarmSummary {
+    /// Frames read.
+    pub frames: u64,
+    /// Smallest inter-agent distance over the run [m], and when [s].
+    pub min_distance: f64,
+    pub min_distance_at_s: f64,
+    /// The `r_c` graph was connected at every frame.
+    pub always_connected: bool,
+    /// First frame time at which it was not [s].
+    pub disconnected_at_s: Option<f64>,
+    /// Smallest algebraic connectivity λ2 over the frames it was computed at (every
+    /// frame up to 50 agents, every 10th up to 200, not above), with how many.
+    pub min_lambda2: Option<f64>,
+    pub lambda2_frames: u64,
+    /// At the last frame: formation error [m], velocity spread [m/s], agents inside
+    /// the goal region, and the largest distance to its centre [m].
+    pub final_formation_error: f64,
+    pub final_velocity_spread: f64,
+    pub final_in_goal: usize,
+    pub final_max_goal_distance: f64,
+}
+
 /// Whole-run outcome.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSummary {
     pub vehicles: Vec<VehicleSummary>,
+    /// Swarm runs (a `[swarm]` with the `flocking` law).
+    pub swarm: Option<SwarmSummary>,
     /// Messages per channel, every channel of the file (those that recorded nothing
     /// too): Aviary's topics and others (the `/foxglove/...` ones); see
     /// [`aviary_channels`](Self::aviary_channels) and
@@ -116,6 +147,43 @@ impl RunSummary {
                 out.push(format!("{}: {} collision(s)", v.name, v.collisions));
             }
         }
+        if let Some(sc) = &c.swarm {
+            let Some(w) = &self.swarm else {
+                out.push("swarm: no swarm/state in the recording".to_string());
+                return out;
+            };
+            if w.min_distance < sc.min_separation {
+                out.push(format!(
+                    "swarm: minimum inter-agent distance {:.3} m at t = {:.1} s < d_s {:.3} m",
+                    w.min_distance, w.min_distance_at_s, sc.min_separation
+                ));
+            }
+            if w.final_formation_error > sc.formation_tolerance {
+                out.push(format!(
+                    "swarm: final formation error {:.3} m > {:.3} m",
+                    w.final_formation_error, sc.formation_tolerance
+                ));
+            }
+            if w.final_velocity_spread > sc.velocity_tolerance {
+                out.push(format!(
+                    "swarm: final velocity spread {:.3} m/s > {:.3} m/s (no velocity consensus)",
+                    w.final_velocity_spread, sc.velocity_tolerance
+                ));
+            }
+            if sc.connected && !w.always_connected {
+                out.push(format!(
+                    "swarm: communication graph disconnected at t = {:.1} s",
+                    w.disconnected_at_s.unwrap_or(0.0)
+                ));
+            }
+            let n = self.vehicles.len();
+            if sc.in_goal_at_end && w.final_in_goal < n {
+                out.push(format!(
+                    "swarm: {} of {n} agents in the goal region at the end (farthest {:.2} m from q_G)",
+                    w.final_in_goal, w.final_max_goal_distance
+                ));
+            }
+        }
         out
     }
 }
@@ -123,10 +191,16 @@ impl RunSummary {
 /// Reads the summary of a recording of scenario `s`.
 pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> {
     let p = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| SummaryError::Read {
+    let read_err = |e: std::io::Error| SummaryError::Read {
         path: p.clone(),
         message: e.to_string(),
-    })?;
+    };
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    // SAFETY: read-only private map of a finished recording (see
+    // `RecordingFile::open`).
+    let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
+    let bytes: &[u8] = &bytes;
+    let mut swarm = SwarmAccumulator::new(s);
     let n = s.vehicles.len();
     let mut vehicles: Vec<VehicleSummary> = s
         .vehicles
@@ -145,6 +219,7 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
     let mut colliding_seen = vec![false; n];
     let mut summary = RunSummary {
         vehicles: Vec::new(),
+        swarm: None,
         channel_counts: BTreeMap::new(),
         stats: None,
         faults: Vec::new(),
@@ -152,12 +227,12 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
     // Every channel the file declares, so one that recorded nothing (the run-level
     // `/events` of a run without faults) is still counted; a file without a summary
     // section (a killed recorder) counts the channels its messages name.
-    if let Ok(Some(s)) = mcap::Summary::read(&bytes) {
+    if let Ok(Some(s)) = mcap::Summary::read(bytes) {
         for ch in s.channels.values() {
             summary.channel_counts.entry(ch.topic.clone()).or_default();
         }
     }
-    let stream = mcap::MessageStream::new(&bytes).map_err(|e| SummaryError::Read {
+    let stream = mcap::MessageStream::new(bytes).map_err(|e| SummaryError::Read {
         path: p.clone(),
         message: e.to_string(),
     })?;
@@ -201,6 +276,30 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
                     .sqrt();
             }
             last_pos[i] = Some(st.position);
+        } else if kind == TopicKind::SwarmState {
+            let (h, raw, _) = decode_slice_cdr::<AgentState, SwarmHeader>(&m.data)
+                .ok_or_else(|| bad(topic, "[AgentState] + SwarmHeader"))?;
+            let states: Vec<AgentState> = raw
+                .chunks_exact(std::mem::size_of::<AgentState>())
+                .filter_map(from_bytes::<AgentState>)
+                .collect();
+            for st in &states {
+                let i = st.vehicle as usize;
+                let Some(v) = vehicles.get_mut(i) else {
+                    continue;
+                };
+                v.min_clearance = v.min_clearance.min(st.clearance);
+                colliding_seen[i] |= st.status & STATUS_COLLIDING != 0;
+                let goal = s.vehicles[i].goal;
+                v.final_goal_distance = dist(&st.position, &goal);
+                if let Some(lp) = last_pos[i] {
+                    v.path_length += dist(&st.position, &lp);
+                }
+                last_pos[i] = Some(st.position);
+            }
+            if let Some(acc) = &mut swarm {
+                acc.frame(h.header.stamp_ns as f64 * 1e-9, &states);
+            }
         } else if kind == TopicKind::Events {
             let e = decode_cdr::<Event>(&m.data).ok_or_else(|| bad(topic, "Event"))?;
             let i = e.header.vehicle as usize;
@@ -236,5 +335,83 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         }
     }
     summary.vehicles = vehicles;
+    summary.swarm = swarm.map(SwarmAccumulator::finish);
     Ok(summary)
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Folds the recorded `swarm/state` frames into a [`SwarmSummary`].
+struct SwarmAccumulator {
+    r_c: f64,
+    d_ij: f64,
+    neighbours: Neighbours,
+    goal: [f64; 3],
+    goal_radius: f64,
+    out: SwarmSummary,
+    last: Option<Vec<AgentState>>,
+}
+
+impl SwarmAccumulator {
+    /// For a flocking scenario (else `None`: nothing to judge a swarm by).
+    fn new(s: &Scenario) -> Option<Self> {
+        let swarm = s.swarm.as_ref()?;
+        let setup = aviary_consensus::laws::flocking_setup(s).ok()?;
+        Some(SwarmAccumulator {
+            r_c: setup.radio.range,
+            d_ij: setup.params.d_ij,
+            neighbours: setup.params.neighbours,
+            goal: swarm.goal,
+            goal_radius: swarm.goal_radius,
+            out: SwarmSummary {
+                frames: 0,
+                min_distance: f64::INFINITY,
+                min_distance_at_s: 0.0,
+                always_connected: true,
+                disconnected_at_s: None,
+                min_lambda2: None,
+                lambda2_frames: 0,
+                final_formation_error: 0.0,
+                final_velocity_spread: 0.0,
+                final_in_goal: 0,
+                final_max_goal_distance: 0.0,
+            },
+            last: None,
+        })
+    }
+
+    fn frame(&mut self, t: f64, states: &[AgentState]) {
+        let m = frame_metrics(states, self.r_c, self.d_ij, self.neighbours);
+        let o = &mut self.out;
+        if m.min_distance < o.min_distance {
+            o.min_distance = m.min_distance;
+            o.min_distance_at_s = t;
+        }
+        if !m.connected && o.always_connected {
+            o.always_connected = false;
+            o.disconnected_at_s = Some(t);
+        }
+        let n = states.len();
+        let every = if n <= 50 { 1 } else { 10 };
+        if n <= 200 && o.frames.is_multiple_of(every) {
+            let l2 = algebraic_connectivity(states, self.r_c);
+            o.min_lambda2 = Some(o.min_lambda2.map_or(l2, |m| m.min(l2)));
+            o.lambda2_frames += 1;
+        }
+        o.frames += 1;
+        o.final_formation_error = m.formation_error;
+        o.final_velocity_spread = m.velocity_spread;
+        self.last = Some(states.to_vec());
+    }
+
+    fn finish(mut self) -> SwarmSummary {
+        if let Some(last) = &self.last {
+            let d: Vec<f64> = last.iter().map(|s| dist(&s.position, &self.goal)).collect();
+            self.out.final_in_goal = d.iter().filter(|d| **d <= self.goal_radius).count();
+            self.out.final_max_goal_distance = d.iter().copied().fold(0.0, f64::max);
+        }
+        self.out
+    }
 }

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use aviary_interfaces::bus::{list_topics, waitset, Bus, RawSubscriber, WaitOutcome, Waiter};
 use aviary_interfaces::decode::to_json;
-use aviary_interfaces::msgs::{all_schemas, CloudHeader, Header, Point};
+use aviary_interfaces::msgs::{all_schemas, Header, Point};
 use aviary_interfaces::schema::{MessageSchema, Schema};
 use aviary_interfaces::topics::RunName;
 use aviary_interfaces::zero_copy::from_bytes;
@@ -185,18 +185,31 @@ fn schema_of(type_name: &str) -> Option<&'static MessageSchema> {
 /// Decodes one sample of `sub` into JSON.
 fn sample_json(sub: &RawSubscriber, header: &[u8], payload: &[u8]) -> Result<serde_json::Value> {
     if sub.slice {
-        if sub.type_name != Point::schema().type_name {
-            bail!("cannot decode slices of `{}`", sub.type_name);
-        }
-        let mut v = to_json(CloudHeader::schema(), header)?;
+        // A cloud (`[Point]` + `CloudHeader`) or a swarm part (`[AgentState]`, … +
+        // `SwarmHeader`): the header, the element count and the first elements.
+        let (element, user_header) =
+            match (schema_of(&sub.type_name), schema_of(&sub.header_type_name)) {
+                (Some(e), Some(h)) => (e, h),
+                _ => bail!(
+                    "cannot decode slices of `{}` under `{}`",
+                    sub.type_name,
+                    sub.header_type_name
+                ),
+            };
+        let mut v = to_json(user_header, header)?;
         let n = payload.len() / sub.element_size.max(1);
         let first: Vec<serde_json::Value> = payload
             .chunks_exact(sub.element_size.max(1))
             .take(3)
-            .map(|p| to_json(Point::schema(), p))
+            .map(|p| to_json(element, p))
             .collect::<Result<_, _>>()?;
-        v["points"] = serde_json::Value::from(n);
-        v["first_points"] = serde_json::Value::Array(first);
+        let field = if element.type_name == Point::schema().type_name {
+            "points"
+        } else {
+            "elements"
+        };
+        v[field] = serde_json::Value::from(n);
+        v[format!("first_{field}")] = serde_json::Value::Array(first);
         Ok(v)
     } else {
         let schema = schema_of(&sub.type_name)

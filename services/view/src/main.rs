@@ -19,15 +19,17 @@ use anyhow::{Context as _, Result};
 use aviary_foxglove::FoxgloveConverter;
 use aviary_interfaces::bus::iceoryx2::prelude::EventId;
 use aviary_interfaces::bus::{
-    exit_on_error, waitset, Bus, CloudSubscriber, Subscriber, WaitOutcome, Waiter,
+    exit_on_error, waitset, Bus, CloudSubscriber, SliceData, SliceSubscriber, Subscriber,
+    WaitOutcome, Waiter,
 };
-use aviary_interfaces::msgs::{Clock, CloudHeader, Point, Stamped};
+use aviary_interfaces::msgs::{Clock, CloudHeader, Point, Stamped, SwarmHeader};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::Scenario;
-use aviary_interfaces::topics::{AnyTopic, Cloud, TopicKind, Topics};
+use aviary_interfaces::swarm_join::{SliceElement, SwarmJoin};
+use aviary_interfaces::topics::{AnyTopic, Cloud, Slice, TopicKind, Topics};
 use aviary_interfaces::with_message_type;
 use aviary_interfaces::zero_copy::{as_bytes, PlainOldDataWithoutPadding, ZeroCopySend};
-use aviary_recorder::{encode_cloud_cdr, CDR_HEADER};
+use aviary_recorder::{encode_cloud_cdr, encode_slice_cdr, CDR_HEADER};
 use aviary_view::drops::DropCounter;
 use aviary_view::raw_channels::{raw_channel, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use clap::Parser;
@@ -81,6 +83,13 @@ enum Incoming<'a> {
         vehicle: u32,
         header: &'a CloudHeader,
         points: &'a [Point],
+    },
+    /// A swarm slice (its parts joined), CDR-encoded as recorded.
+    Swarm {
+        stamp_ns: u64,
+        seq: u64,
+        origin: u128,
+        cdr: &'a [u8],
     },
 }
 
@@ -140,21 +149,78 @@ impl Source for CloudSource {
     }
 }
 
-fn open(bus: &Bus, topic: &AnyTopic) -> Result<Box<dyn Source>> {
+/// A swarm slice topic: its parts joined into whole frames, as the recorder writes
+/// them.
+struct SwarmSource<E: SliceData> {
+    sub: SliceSubscriber<E, SwarmHeader>,
+    join: std::cell::RefCell<SwarmJoin<E>>,
+    buf: std::cell::RefCell<Vec<u8>>,
+    joined: std::cell::Cell<u64>,
+}
+
+impl<E> Source for SwarmSource<E>
+where
+    E: SliceData + SliceElement + PlainOldDataWithoutPadding,
+{
+    fn drain(&self, f: &mut dyn FnMut(Incoming<'_>) -> Result<()>) -> Result<()> {
+        loop {
+            let mut res = Ok(());
+            let got = self.sub.receive_with(|header, elements| {
+                res = (|| -> Result<()> {
+                    let Some((mut whole, all)) = self.join.borrow_mut().push(header, elements)?
+                    else {
+                        return Ok(());
+                    };
+                    whole.header.seq = self.joined.get();
+                    self.joined.set(whole.header.seq + 1);
+                    let mut buf = self.buf.borrow_mut();
+                    encode_slice_cdr(&whole, &all, &mut buf);
+                    f(Incoming::Swarm {
+                        stamp_ns: whole.header.stamp_ns,
+                        seq: whole.header.seq,
+                        origin: 0,
+                        cdr: &buf,
+                    })
+                })();
+            })?;
+            res?;
+            if !got {
+                return Ok(());
+            }
+        }
+    }
+}
+
+/// The subscription of a slice topic: clouds as clouds, swarm topics joined.
+fn open_slice<E, H>(bus: &Bus, topic: &AnyTopic, agents: u32) -> Result<Box<dyn Source>>
+where
+    E: SliceData + SliceElement + PlainOldDataWithoutPadding,
+    H: SliceData + 'static,
+{
+    let any: &dyn std::any::Any = &std::marker::PhantomData::<H>;
+    if any.is::<std::marker::PhantomData<CloudHeader>>() {
+        return Ok(Box::new(CloudSource {
+            sub: bus.cloud_subscriber(&topic.typed::<Cloud>())?,
+            vehicle: topic.vehicle.unwrap_or(0),
+        }));
+    }
+    Ok(Box::new(SwarmSource::<E> {
+        sub: bus.slice_subscriber(&topic.typed::<Slice<E, SwarmHeader>>())?,
+        join: std::cell::RefCell::new(SwarmJoin::new(agents, 1024)),
+        buf: std::cell::RefCell::new(Vec::new()),
+        joined: std::cell::Cell::new(0),
+    }))
+}
+
+fn open(bus: &Bus, topic: &AnyTopic, agents: u32) -> Result<Box<dyn Source>> {
     with_message_type!(topic.kind, T => {
         Ok(Box::new(Fixed::<T> {
             sub: bus.subscriber(&topic.typed::<T>())?,
             kind: topic.kind,
             vehicle: topic.vehicle,
         }) as Box<dyn Source>)
-    }, slice => {
-        Ok(Box::new(CloudSource {
-            sub: bus.cloud_subscriber(&topic.typed::<Cloud>())?,
-            vehicle: topic.vehicle.unwrap_or(0),
-        }) as Box<dyn Source>)
-    })
+    }, slice E, H => open_slice::<E, H>(bus, topic, agents))
 }
-
 /// A topic's raw channel on the server and its source on the bus.
 struct Tapped {
     source: Box<dyn Source>,
@@ -199,7 +265,7 @@ fn run() -> Result<()> {
             continue;
         }
         tapped.push(Tapped {
-            source: open(&bus, &topic)?,
+            source: open(&bus, &topic, topics.vehicles())?,
             channel,
             index,
         });
@@ -308,6 +374,22 @@ fn run() -> Result<()> {
                         drops.observe(t.index, origin, seq);
                         log_fixed(&t.channel, stamp_ns, bytes, &mut buf);
                         converter.message(kind, vehicle, stamp_ns, bytes, &mut fox_out)?;
+                    }
+                    Incoming::Swarm {
+                        stamp_ns,
+                        seq,
+                        origin,
+                        cdr,
+                    } => {
+                        drops.observe(t.index, origin, seq);
+                        if t.channel.has_sinks() {
+                            t.channel.log_with_meta(
+                                cdr,
+                                PartialMetadata {
+                                    log_time: Some(stamp_ns),
+                                },
+                            );
+                        }
                     }
                     Incoming::Cloud {
                         vehicle,

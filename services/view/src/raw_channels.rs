@@ -4,11 +4,10 @@
 
 use std::collections::BTreeMap;
 
-use aviary_interfaces::msgs::{CloudHeader, Point};
 use aviary_interfaces::schema::{ros2msg_text, Schema};
 use aviary_interfaces::topics::AnyTopic;
 use aviary_interfaces::with_message_type;
-use aviary_recorder::cloud_schema_text;
+use aviary_recorder::slice_schema_text;
 
 /// How a raw topic is advertised.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -33,11 +32,12 @@ pub fn raw_channel(topic: &AnyTopic) -> RawChannelSpec {
     let (schema_name, schema_text, type_name) = with_message_type!(topic.kind, T => {
         let s = T::schema();
         (s.ros2_schema_name(), ros2msg_text(s), s.type_name.to_string())
-    }, slice => {
+    }, slice E, H => {
+        let slice = topic.kind.spec().slice;
         (
-            "aviary_msgs/msg/PointCloud".to_string(),
-            cloud_schema_text(),
-            format!("[{}] + {}", Point::schema().type_name, CloudHeader::schema().type_name),
+            slice.map_or_else(String::new, |s| s.message.to_string()),
+            slice.map_or_else(String::new, |s| slice_schema_text(E::schema(), &s)),
+            format!("[{}] + {}", E::schema().type_name, H::schema().type_name),
         )
     });
     let metadata = BTreeMap::from([

@@ -11,6 +11,7 @@ pub mod attitude_controller;
 pub mod integrator;
 pub mod mixer;
 pub mod nonholonomic3d;
+pub mod nonholonomic_accel;
 pub mod rigid_body;
 pub mod rk4;
 pub mod state;

@@ -3,14 +3,16 @@
 //! kinematic part ([`Kinematics`], what the `State` message carries).
 //!
 //! ```text
-//! kind            state                   command (topic)                      integration
-//! quadrotor       rigid body + rotors     AttitudeThrust (v<i>/command)        RK4, onboard attitude loop
-//! nonholonomic3d  s, a (‖a‖ = 1)          SteeringCommand (v<i>/steering)      exact great-circle turn
-//! unicycle        x, y, θ at altitude L   PlanarSteering (v<i>/planar_steering) exact arc
-//! integrator      p                       VelocityCommand (v<i>/velocity)      exact line
+//! kind                state                    command (topic)                           integration
+//! quadrotor           rigid body + rotors      AttitudeThrust (v<i>/command)             RK4, onboard attitude loop
+//! nonholonomic3d      s, a (‖a‖ = 1)           SteeringCommand (v<i>/steering)           exact great-circle turn
+//! unicycle            x, y, θ at altitude L    PlanarSteering (v<i>/planar_steering)     exact arc
+//! integrator          p                        VelocityCommand (v<i>/velocity)           exact line
+//! nonholonomic_accel  q, v, Θ, Ω               AccelerationCommand (swarm/acceleration)  exact v, Θ, Ω; RK4 q
 //! ```
 //!
-//! The registry [`MODELS`] is behind `[vehicles.model] kind`: each entry parses and
+//! The registry [`MODELS`] is behind `[vehicles.model] kind` (`[swarm.model]` for a
+//! swarm's generated agents, [`Scenario::model_path`]): each entry parses and
 //! validates its own parameter table ([`check`], run by `aviary check`) and builds the
 //! model from the same parse ([`build`]), so what `check` accepts the sim builds.
 //! Adding a model is its file, its command message with one topic-table row
@@ -23,17 +25,21 @@ use aviary_interfaces::scenario::{
     check_section, lookup, FieldError, Key, KindEntry, Scenario, ScenarioError,
 };
 use aviary_interfaces::topics::TopicKind;
-use aviary_interfaces::vehicles::{INTEGRATOR, NONHOLONOMIC3D, QUADROTOR, UNICYCLE};
+use aviary_interfaces::vehicles::{
+    INTEGRATOR, NONHOLONOMIC3D, NONHOLONOMIC_ACCEL, QUADROTOR, UNICYCLE,
+};
 
 mod heading_frame;
 mod integrator;
 mod nonholonomic3d;
+mod nonholonomic_accel;
 mod quadrotor;
 mod unicycle;
 
 pub use heading_frame::heading_attitude;
 pub use integrator::{IntegratorConfig, IntegratorModel};
 pub use nonholonomic3d::{Nonholonomic3dConfig, Nonholonomic3dModel};
+pub use nonholonomic_accel::{NonholonomicAccelConfig, NonholonomicAccelModel};
 pub use quadrotor::{QuadrotorConfig, QuadrotorModel};
 pub use unicycle::{UnicycleConfig, UnicycleModel};
 
@@ -66,6 +72,33 @@ impl Kinematics {
             && self.attitude.coords.iter().all(|x| x.is_finite())
             && f(&self.angular_velocity)
             && self.rotor_speeds.iter().all(|x| x.is_finite())
+    }
+}
+
+/// The generalised coordinates of the second-order nonholonomic model (thesis eq.
+/// `equ:ch8:model`) that the `AgentState` message carries (`speed`, `angles`,
+/// `angle_rates`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentCoordinates {
+    /// `v` [m/s]: signed speed along `r(Θ)`.
+    pub speed: f64,
+    /// `Θ = [θ, ψ]` [rad]: flight-path angle (elevation, positive climbing) and
+    /// heading (from +x, counter-clockwise), unwrapped for `nonholonomic_accel`.
+    pub angles: [f64; 2],
+    /// `Ω = Θ̇` [rad/s].
+    pub angle_rates: [f64; 2],
+}
+
+impl AgentCoordinates {
+    /// The coordinates a model without them shows: `v = ‖ṗ‖`, `Θ` the angles of body
+    /// x (`θ = asin(x_z)`, clamped into [−π/2, π/2]; `ψ = atan2(x_y, x_x)`), `Ω = 0`.
+    pub fn from_kinematics(k: &Kinematics) -> Self {
+        let x = k.attitude * Vec3::x();
+        Self {
+            speed: k.velocity.norm(),
+            angles: [x.z.clamp(-1.0, 1.0).asin(), x.y.atan2(x.x)],
+            angle_rates: [0.0; 2],
+        }
     }
 }
 
@@ -107,6 +140,12 @@ pub trait VehicleModel: Send {
     fn step(&mut self, dt: f64) -> Result<(), ModelStepError>;
     /// The common kinematic state.
     fn kinematics(&self) -> Kinematics;
+    /// `v`, `Θ`, `Ω` for the `AgentState` message. Default:
+    /// [`AgentCoordinates::from_kinematics`]; `nonholonomic_accel` gives its exact,
+    /// unwrapped state.
+    fn agent_coordinates(&self) -> AgentCoordinates {
+        AgentCoordinates::from_kinematics(&self.kinematics())
+    }
     /// Position [m], world ENU (cheaper than [`VehicleModel::kinematics`]).
     fn position(&self) -> Vec3;
     /// Radius of the collision sphere [m].
@@ -137,7 +176,9 @@ pub struct ModelEntry {
     pub build: BuildModel,
 }
 
-/// Path of vehicle `v`'s model table.
+/// Path of vehicle `v`'s model table in a scenario with `[[vehicles]]`. The registry
+/// itself uses [`Scenario::model_path`], which also knows `[swarm.model]`; this stays
+/// for callers outside the sim (the supervisor's scenario check).
 pub fn model_path(v: usize) -> [Key; 3] {
     [Key::Name("vehicles"), Key::Index(v), Key::Name("model")]
 }
@@ -152,7 +193,7 @@ macro_rules! entry {
                 schema: Scenario::section_schema::<$config>,
             },
             build: |s, v| {
-                let cfg = check_section::<$config>(s, &model_path(v), <$config>::check)?;
+                let cfg = check_section::<$config>(s, &s.model_path(v), <$config>::check)?;
                 Ok(Box::new(cfg.build(&s.vehicles[v])))
             },
         }
@@ -181,6 +222,11 @@ pub const MODELS: &[ModelEntry] = &[
         "single integrator ṗ = u, ‖u‖ ≤ u_max (thesis ch9)",
         IntegratorConfig
     ),
+    entry!(
+        NONHOLONOMIC_ACCEL,
+        "second-order nonholonomic q̇ = v r(Θ), Θ̇ = Ω, v̇ = a, Ω̇ = α, m = 2 or 3 (thesis ch8 eq. model)",
+        NonholonomicAccelConfig
+    ),
 ];
 
 /// The `KindEntry` of every model (for the schema and `check --list`).
@@ -189,7 +235,7 @@ pub fn entries() -> Vec<KindEntry> {
 }
 
 fn find(sc: &Scenario, v: usize) -> Result<&'static ModelEntry, ScenarioError> {
-    let path = model_path(v);
+    let path = sc.model_path(v);
     let entries = entries();
     let e = lookup(sc, &path, &sc.vehicles[v].model, "vehicle model", &entries)?;
     MODELS
@@ -203,7 +249,7 @@ fn find(sc: &Scenario, v: usize) -> Result<&'static ModelEntry, ScenarioError> {
 pub fn check(sc: &Scenario) -> Result<(), ScenarioError> {
     for v in 0..sc.vehicles.len() {
         let m = find(sc, v)?;
-        (m.entry.check)(sc, &model_path(v))?;
+        (m.entry.check)(sc, &sc.model_path(v))?;
         sc.sensors(v)?;
     }
     Ok(())

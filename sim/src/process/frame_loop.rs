@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use aviary_interfaces::bus::{ProcessContext, Waiter};
 use aviary_interfaces::msgs::{
-    event_kind, frame_id, quat_to_array, Clock, CloudHeader, Header, RUN_LEVEL,
+    event_kind, frame_id, quat_to_array, Clock, CloudHeader, Header, SwarmHeader, RUN_LEVEL,
 };
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::schedule::Schedule;
@@ -129,11 +129,23 @@ impl<'a> FrameLoop<'a> {
         self.clocks.push(frame);
         if Schedule::due(schedule.state_period, frame) {
             for v in &self.sim.vehicles {
-                self.out.states[v.index as usize].publish(v.state_message(frame, stamp))?;
+                if let Some(p) = &mut self.out.states[v.index as usize] {
+                    p.publish(v.state_message(frame, stamp))?;
+                }
+            }
+            if let Some(p) = &mut self.out.swarm_state {
+                let vehicles = &self.sim.vehicles;
+                let n = vehicles.len() as u32;
+                let range = self.sc.proximity_range();
+                let header = SwarmHeader::part(Header::new(RUN_LEVEL, frame, stamp, 0), 0, n, n);
+                p.send_from_fn(header, vehicles.len(), |i| vehicles[i].agent_state(range))?;
             }
         }
         for v in self.sim.vehicles.iter_mut() {
             let i = v.index as usize;
+            let Some(cloud) = self.out.clouds[i].as_mut() else {
+                continue;
+            };
             if !Schedule::due(schedule.camera_period(i), frame) {
                 continue;
             }
@@ -151,7 +163,7 @@ impl<'a> FrameLoop<'a> {
                 height,
                 range_max,
             };
-            self.out.clouds[i].publish(header, &self.points)?;
+            cloud.publish(header, &self.points)?;
         }
         Ok(())
     }
@@ -226,13 +238,13 @@ impl<'a> FrameLoop<'a> {
     /// fails on a non-finite state (after publishing what came before it).
     fn report_contacts_and_goals(&mut self, frame: u64) -> Result<()> {
         let stamp = self.sim.schedule.stamp_ns(frame);
-        let goal_tolerance = self.sc.success.goal_tolerance;
+        let sc = self.sc;
         let found = after_step(
             &mut self.sim.vehicles,
             &self.sim.world,
             frame,
             stamp,
-            goal_tolerance,
+            &|v| sc.goal_tolerance(v),
         );
         if found.goal_reached {
             self.end.goal_reached(frame);

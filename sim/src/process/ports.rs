@@ -3,10 +3,14 @@
 //! clouds, events, statistics), and the supervisor's start signal.
 
 use aviary_interfaces::bus::{
-    Bus, BusError, CloudPublisher, Listener, ProcessContext, Publisher, Subscriber,
+    Bus, BusError, CloudPublisher, Listener, ProcessContext, Publisher, SliceData, SlicePublisher,
+    SliceSubscriber, Subscriber,
 };
-use aviary_interfaces::msgs::{Ack, Clock, Event, RunStats, Stamped, State};
-use aviary_interfaces::topics::{TopicKind, TopicSpec, Topics};
+use aviary_interfaces::msgs::{
+    Ack, AgentState, Clock, Event, RunStats, Stamped, State, SwarmHeader,
+};
+use aviary_interfaces::swarm_join::{SliceElement, SwarmJoin};
+use aviary_interfaces::topics::{Scope, TopicKind, TopicSpec, Topics, TABLE};
 use aviary_interfaces::zero_copy::ZeroCopySend;
 use aviary_sim::frame_events::VehicleEvent;
 use aviary_sim::lockstep::Progress;
@@ -70,16 +74,107 @@ fn open_port(
     aviary_interfaces::with_message_type!(spec.kind, T => {
         let sub = bus.subscriber(&t.of_spec::<T>(spec, Some(v), None))?;
         Ok(Box::new(TypedPort::<T> { kind: spec.kind, sub, keep, pending: Default::default() }) as Box<dyn OutputPort>)
-    }, slice => Err(BusError::Config {
+    }, slice _E, _H => Err(BusError::Config {
         run: t.run.to_string(),
-        detail: format!("clouds ({}) cannot be a lockstep output", spec.pattern),
+        detail: format!("{} is a slice topic: not a per-vehicle lockstep output", spec.pattern),
     }))
+}
+
+/// A swarm lockstep output (`swarm/acceleration`): the parts of every consensus
+/// process, validated by a [`SwarmJoin`]; each agent's element counts for its frame
+/// in the [`Progress`] as its part arrives, and the newest is kept to apply.
+pub trait SwarmPort {
+    fn listener(&self) -> &Listener;
+    /// Receives every pending part into `progress`.
+    fn drain(&self, progress: &mut Progress) -> Result<(), BusError>;
+    /// Applies agent `v`'s newest pending command (`None`: nothing pending).
+    fn apply_pending(&self, v: usize, vehicle: &mut SimVehicle)
+        -> Option<Result<(), CommandError>>;
+}
+
+struct TypedSwarmPort<E: SliceData> {
+    kind: TopicKind,
+    sub: SliceSubscriber<E, SwarmHeader>,
+    join: std::cell::RefCell<SwarmJoin<E>>,
+    pending: std::cell::RefCell<Vec<Option<E>>>,
+    run: String,
+}
+
+impl<E: SliceData + SliceElement> SwarmPort for TypedSwarmPort<E> {
+    fn listener(&self) -> &Listener {
+        self.sub.listener()
+    }
+
+    fn drain(&self, progress: &mut Progress) -> Result<(), BusError> {
+        loop {
+            let mut res = Ok(());
+            let got = self.sub.receive_with(|h, elements| {
+                res = self.join.borrow_mut().push(h, elements).map(|_| ());
+                if res.is_ok() {
+                    let mut pending = self.pending.borrow_mut();
+                    for (i, e) in elements.iter().enumerate() {
+                        let v = (h.first as usize) + i;
+                        progress.observe(self.kind, v, h.header.frame);
+                        if let Some(slot) = pending.get_mut(v) {
+                            *slot = Some(*e);
+                        }
+                    }
+                }
+            })?;
+            res.map_err(|e| BusError::Config {
+                run: self.run.clone(),
+                detail: format!("{}: {e}", self.sub.name()),
+            })?;
+            if !got {
+                return Ok(());
+            }
+        }
+    }
+
+    fn apply_pending(
+        &self,
+        v: usize,
+        vehicle: &mut SimVehicle,
+    ) -> Option<Result<(), CommandError>> {
+        let m = self.pending.borrow_mut().get_mut(v)?.take()?;
+        Some(vehicle.apply_command(&m))
+    }
+}
+
+/// The port of swarm row `spec`.
+fn open_swarm_port(
+    bus: &Bus,
+    t: &Topics,
+    spec: &'static TopicSpec,
+    max_lag: u64,
+) -> Result<Box<dyn SwarmPort>, BusError> {
+    aviary_interfaces::with_message_type!(spec.kind, _T => Err(BusError::Config {
+        run: t.run.to_string(),
+        detail: format!("{} is not a slice topic", spec.pattern),
+    }), slice E, H => {
+        let topic = t.of_spec::<aviary_interfaces::topics::Slice<E, SwarmHeader>>(spec, None, None);
+        let _: Option<H> = None;
+        let sub = bus.slice_subscriber(&topic)?;
+        let n = t.vehicles();
+        Ok(Box::new(TypedSwarmPort::<E> {
+            kind: spec.kind,
+            sub,
+            join: std::cell::RefCell::new(SwarmJoin::new(n, max_lag as usize + 16)),
+            pending: std::cell::RefCell::new(vec![None; n as usize]),
+            run: t.run.to_string(),
+        }) as Box<dyn SwarmPort>)
+    })
 }
 
 /// What the sim waits for before integrating a frame.
 pub struct Inputs {
-    /// Per vehicle, its lockstep outputs in chain order; the last is its command.
+    /// Per vehicle, its per-vehicle lockstep outputs in chain order; the last is its
+    /// command unless the vehicle is commanded through a swarm row.
     pub outputs: Vec<Vec<Box<dyn OutputPort>>>,
+    /// The swarm lockstep outputs (one port serves every agent).
+    pub swarm: Vec<Box<dyn SwarmPort>>,
+    /// Per vehicle, the index in `swarm` of its command port, if it is a swarm row.
+    swarm_command: Vec<Option<usize>>,
     /// The recorder's clock acknowledgements.
     pub recorder_ack: Subscriber<Ack>,
     /// Per custom lockstep participant, in the topics' order.
@@ -91,12 +186,14 @@ pub struct Outputs {
     pub clock: Publisher<Clock>,
     pub run_events: Publisher<Event>,
     pub stats: Publisher<RunStats>,
-    /// Per vehicle.
-    pub states: Vec<Publisher<State>>,
-    /// Per vehicle.
-    pub clouds: Vec<CloudPublisher>,
-    /// Per vehicle.
-    pub events: Vec<Publisher<Event>>,
+    /// Per vehicle (`None` for swarm agents: their state is in `swarm_state`).
+    pub states: Vec<Option<Publisher<State>>>,
+    /// Per vehicle (`None` for swarm agents, which have no cloud).
+    pub clouds: Vec<Option<CloudPublisher>>,
+    /// Per vehicle (`None` for swarm agents: their events go on the run's topic).
+    pub events: Vec<Option<Publisher<Event>>>,
+    /// Every agent's state in one slice (swarm runs).
+    pub swarm_state: Option<SlicePublisher<AgentState, SwarmHeader>>,
 }
 
 /// The sim's ports.
@@ -112,6 +209,18 @@ impl Ports {
     /// they exist before anyone can publish to them.
     pub fn open(ctx: &ProcessContext, n: u32) -> Result<Ports, BusError> {
         let (bus, t) = (&ctx.bus, &ctx.topics);
+        let max_lag = ctx.scenario.lockstep.max_lag_frames;
+        let swarm_specs: Vec<&'static TopicSpec> = TABLE
+            .iter()
+            .filter(|s| s.lockstep_output && s.scope == Scope::Swarm && t.exists(s))
+            .collect();
+        let swarm_command = (0..n)
+            .map(|v| {
+                t.command_spec(v)
+                    .filter(|c| c.scope == Scope::Swarm)
+                    .and_then(|c| swarm_specs.iter().position(|s| s.kind == c.kind))
+            })
+            .collect();
         let inputs = Inputs {
             outputs: (0..n)
                 .map(|v| {
@@ -120,10 +229,16 @@ impl Ports {
                     specs
                         .into_iter()
                         .enumerate()
+                        .filter(|(_, spec)| spec.scope == Scope::Vehicle)
                         .map(|(i, spec)| open_port(bus, t, spec, v, i == last))
                         .collect::<Result<Vec<_>, _>>()
                 })
                 .collect::<Result<_, _>>()?,
+            swarm: swarm_specs
+                .iter()
+                .map(|spec| open_swarm_port(bus, t, spec, max_lag))
+                .collect::<Result<_, _>>()?,
+            swarm_command,
             recorder_ack: bus.subscriber(&t.recorder_ack())?,
             participant_acks: t
                 .participants()
@@ -137,14 +252,30 @@ impl Ports {
             run_events: bus.publisher(&t.run_events())?,
             stats: bus.publisher(&t.stats())?,
             states: (0..n)
-                .map(|v| bus.publisher(&t.state(v)))
+                .map(|v| {
+                    t.vehicle_spec(TopicKind::State, v)
+                        .map(|_| bus.publisher(&t.state(v)))
+                        .transpose()
+                })
                 .collect::<Result<_, _>>()?,
             clouds: (0..n)
-                .map(|v| bus.cloud_publisher(&t.cloud(v)))
+                .map(|v| {
+                    t.vehicle_spec(TopicKind::Cloud, v)
+                        .map(|_| bus.cloud_publisher(&t.cloud(v)))
+                        .transpose()
+                })
                 .collect::<Result<_, _>>()?,
             events: (0..n)
-                .map(|v| bus.publisher(&t.vehicle_events(v)))
+                .map(|v| {
+                    t.vehicle_spec(TopicKind::Events, v)
+                        .map(|_| bus.publisher(&t.vehicle_events(v)))
+                        .transpose()
+                })
                 .collect::<Result<_, _>>()?,
+            swarm_state: t
+                .exists(TopicKind::SwarmState.spec())
+                .then(|| bus.slice_publisher(&t.swarm_state()))
+                .transpose()?,
         };
         Ok(Ports {
             inputs,
@@ -163,6 +294,7 @@ impl Inputs {
         for ports in &self.outputs {
             listeners.extend(ports.iter().map(|p| p.listener()));
         }
+        listeners.extend(self.swarm.iter().map(|p| p.listener()));
         listeners
     }
 
@@ -179,6 +311,9 @@ impl Inputs {
                 p.drain(progress, v)?;
             }
         }
+        for p in &self.swarm {
+            p.drain(progress)?;
+        }
         Ok(())
     }
 
@@ -188,15 +323,22 @@ impl Inputs {
         v: usize,
         vehicle: &mut SimVehicle,
     ) -> Option<Result<(), CommandError>> {
-        self.outputs.get(v)?.last()?.apply_pending(vehicle)
+        match self.swarm_command.get(v).copied().flatten() {
+            Some(port) => self.swarm.get(port)?.apply_pending(v, vehicle),
+            None => self.outputs.get(v)?.last()?.apply_pending(vehicle),
+        }
     }
 }
 
 impl Outputs {
-    /// Publishes each event on its vehicle's event topic, in order.
+    /// Publishes each event on its vehicle's event topic (a swarm agent's on the
+    /// run's), in order.
     pub fn publish_vehicle_events(&mut self, events: &[VehicleEvent]) -> Result<(), BusError> {
         for e in events {
-            self.events[e.vehicle].publish(e.event)?;
+            match self.events.get_mut(e.vehicle).and_then(Option::as_mut) {
+                Some(p) => p.publish(e.event)?,
+                None => self.run_events.publish(e.event)?,
+            }
         }
         Ok(())
     }

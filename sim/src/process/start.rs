@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use aviary_interfaces::bus::{WaitOutcome, Waiter};
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::Scenario;
-use aviary_interfaces::topics::Topics;
+use aviary_interfaces::topics::{Publisher, Topics};
 use aviary_sim::lockstep::{Progress, Who};
 pub use aviary_sim::scene::Sim;
 
@@ -36,6 +36,19 @@ pub fn progress(sc: &Scenario, t: &Topics, n: usize) -> Progress {
             let topic = t.of_spec::<()>(out.spec, Some(v as u32), None);
             if let Some(p) = sc.granted(topic.relative()) {
                 progress.set_owner(out.spec.kind, v, Who::Process(p.name.clone()));
+            }
+        }
+        if let Publisher::Group(role) = out.spec.publisher {
+            for (index, (first, count)) in sc.consensus_groups().into_iter().enumerate() {
+                let who = Who::Group {
+                    role,
+                    index,
+                    first,
+                    count,
+                };
+                for v in first..first + count {
+                    progress.set_owner(out.spec.kind, v as usize, who.clone());
+                }
             }
         }
     }

@@ -56,6 +56,33 @@ impl Recording {
     }
 
     /// Every message of `topic` decoded as `T`, in recorded order.
+    /// Every message of a swarm slice topic (`/swarm/state`, …): header and elements.
+    pub fn swarm<E: PlainOldDataWithoutPadding>(
+        &self,
+        topic: &str,
+    ) -> Vec<(aviary_interfaces::msgs::SwarmHeader, Vec<E>)> {
+        self.messages
+            .iter()
+            .filter(|m| m.topic == topic)
+            .map(|m| {
+                let (h, raw, n) = aviary_recorder::decode_slice_cdr::<
+                    E,
+                    aviary_interfaces::msgs::SwarmHeader,
+                >(&m.data)
+                .unwrap_or_else(|| panic!("a message on {topic} does not decode"));
+                let e: Vec<E> = raw
+                    .chunks_exact(std::mem::size_of::<E>())
+                    .map(|c| {
+                        aviary_interfaces::zero_copy::from_bytes::<E>(c)
+                            .unwrap_or_else(|| panic!("an element on {topic} does not decode"))
+                    })
+                    .collect();
+                assert_eq!(e.len(), n, "{topic}: element count");
+                (h, e)
+            })
+            .collect()
+    }
+
     pub fn decode<T: PlainOldDataWithoutPadding>(&self, topic: &str) -> Vec<T> {
         self.messages
             .iter()

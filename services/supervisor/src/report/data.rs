@@ -220,6 +220,7 @@ impl Accumulator {
                 })
                 .collect(),
             summary: RunSummary {
+                swarm: None,
                 vehicles: s
                     .vehicles
                     .iter()

@@ -165,7 +165,7 @@ fn stamped(
     aviary_interfaces::with_message_type!(kind, T => {
         let msg: T = decode(path, m)?;
         Ok(Some((*msg.header(), as_bytes(&msg).to_vec())))
-    }, slice => Ok(None))
+    }, slice _E, _H => Ok(None))
 }
 
 fn decode<T: PlainOldDataWithoutPadding + Schema>(

@@ -56,7 +56,7 @@ fn message_bytes<M: Any>(kind: TopicKind, m: &M) -> Option<Vec<u8>> {
     let m: &dyn Any = m;
     aviary_interfaces::with_message_type!(kind, T => {
         m.downcast_ref::<T>().map(|t| as_bytes(t).to_vec())
-    }, slice => None)
+    }, slice _E, _H => None)
 }
 
 impl<S: Strategy> ReplayNode for StrategyReplay<S> {
