@@ -92,9 +92,12 @@ pub fn start_contacts(vehicles: &mut [SimVehicle], world: &World) -> Vec<Vehicle
 /// The vehicle pairs `(i, j)`, `i < j`, close enough to touch: every pair for a few
 /// vehicles, else those a KD-tree (kiddo) finds within the largest contact distance,
 /// so a swarm's contact test is O(n log n), not O(n²).
-struct ClosePairs {
+enum ClosePairs {
+    /// Every pair of `n` vehicles (no allocation: the single-vehicle chapters run this
+    /// at every physics step).
+    All(usize),
     /// Per vehicle `i`, its partners `j > i`, ascending.
-    partners: Vec<Vec<usize>>,
+    Near(Vec<Vec<usize>>),
 }
 
 impl ClosePairs {
@@ -104,9 +107,7 @@ impl ClosePairs {
     fn of(vehicles: &[SimVehicle]) -> Self {
         let n = vehicles.len();
         if n < Self::ALL_PAIRS_BELOW {
-            return ClosePairs {
-                partners: (0..n).map(|i| ((i + 1)..n).collect()).collect(),
-            };
+            return ClosePairs::All(n);
         }
         let reach = 2.0
             * vehicles
@@ -138,11 +139,32 @@ impl ClosePairs {
                 js
             })
             .collect();
-        ClosePairs { partners }
+        ClosePairs::Near(partners)
     }
 
-    fn partners(&self, i: usize) -> &[usize] {
-        self.partners.get(i).map_or(&[], Vec::as_slice)
+    /// The partners `j > i` of vehicle `i`, ascending.
+    fn partners(&self, i: usize) -> Partners<'_> {
+        match self {
+            ClosePairs::All(n) => Partners::All((i + 1)..*n),
+            ClosePairs::Near(p) => Partners::Near(p.get(i).map_or(&[][..], Vec::as_slice).iter()),
+        }
+    }
+}
+
+/// The partners of one vehicle (either kind of [`ClosePairs`], without boxing).
+enum Partners<'a> {
+    All(std::ops::Range<usize>),
+    Near(std::slice::Iter<'a, usize>),
+}
+
+impl Iterator for Partners<'_> {
+    type Item = usize;
+
+    fn next(&mut self) -> Option<usize> {
+        match self {
+            Partners::All(r) => r.next(),
+            Partners::Near(it) => it.next().copied(),
+        }
     }
 }
 
@@ -182,7 +204,7 @@ pub fn after_step(
             );
             out.push(i, e);
         }
-        for &j in pairs.partners(i) {
+        for j in pairs.partners(i) {
             let (a, b) = (&vehicles[i], &vehicles[j]);
             let d = (a.position() - b.position()).norm();
             if d <= a.model.radius() + b.model.radius() {
@@ -265,6 +287,36 @@ mod tests {
             .as_any_mut()
             .downcast_mut::<QuadrotorModel>()
             .expect("a quadrotor")
+    }
+
+    #[test]
+    fn a_swarm_finds_its_touching_pairs_with_the_tree_as_with_every_pair() {
+        // 60 vehicles on a 3 m grid (far apart), two of them moved into contact,
+        // and the same 20 vehicles (every pair tested): both report exactly the
+        // touching pair.
+        for n in [60usize, 20] {
+            let mut vs: Vec<SimVehicle> = (0..n)
+                .map(|i| {
+                    let p = [3.0 * (i % 8) as f64, 3.0 * (i / 8) as f64, 50.0];
+                    vehicle(i as u32, p, [500.0, 0.0, 50.0])
+                })
+                .collect();
+            let p12 = vs[12].position();
+            quad(&mut vs[13]).state.position = p12 + Vec3::new(0.1, 0.0, 0.0);
+            let w = world();
+            let e = after_step(&mut vs, &w, 1, 1_000_000, &|_| 0.2);
+            let pairs: Vec<String> = e
+                .events
+                .iter()
+                .filter(|e| e.event.kind == event_kind::COLLISION)
+                .map(|e| e.event.text_str())
+                .collect();
+            assert_eq!(
+                pairs,
+                vec!["uav12 and uav13 collided (distance 0.100 m)"],
+                "n = {n}"
+            );
+        }
     }
 
     /// A ball of radius 1 m at (5, 0, 2).

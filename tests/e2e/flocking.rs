@@ -176,6 +176,8 @@ fn n20(scratch: &Scratch, per_process: Option<u32>) -> PathBuf {
         ("velocity_tolerance = 0.05", "velocity_tolerance = 100.0"),
         // The radio's loss and delay draws must not depend on the grouping either.
         ("r_c = 12.0", "r_c = 12.0\nloss = 0.1\ndelay_frames = 2"),
+        // 20 processes on 2 shared cores beside the other tests: room to be slow.
+        ("[sim]\n", "[lockstep]\ntimeout_s = 60.0\n\n[sim]\n"),
     ];
     let line;
     if let Some(p) = per_process {
