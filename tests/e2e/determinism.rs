@@ -2,8 +2,6 @@
 //! channel, every message (the wall-clock statistics on `/stats` excepted), however
 //! the OS schedules the processes; another seed changes the sensor noise.
 
-use std::collections::BTreeMap;
-
 use crate::support::{aviary, shipped_scenario, Recording, Scratch};
 
 /// The default scenario with range noise, so the seed matters.
@@ -35,23 +33,12 @@ fn record(scratch: &Scratch, scenario: &std::path::Path, seed: &str, tag: &str) 
     Recording::read(&path)
 }
 
-/// Payloads per channel, in recorded order, without the wall-clock channel.
-fn payloads(rec: &Recording) -> BTreeMap<String, Vec<Vec<u8>>> {
-    let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
-    for m in &rec.messages {
-        if m.topic != "/stats" {
-            out.entry(m.topic.clone()).or_default().push(m.data.clone());
-        }
-    }
-    out
-}
-
 #[test]
 fn the_same_seed_gives_identical_recordings_and_another_seed_does_not() {
     let scratch = Scratch::new("determinism");
     let scenario = noisy(&scratch);
-    let a = payloads(&record(&scratch, &scenario, "7", "a"));
-    let b = payloads(&record(&scratch, &scenario, "7", "b"));
+    let a = record(&scratch, &scenario, "7", "a").payloads();
+    let b = record(&scratch, &scenario, "7", "b").payloads();
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
         b.keys().collect::<Vec<_>>(),
@@ -64,7 +51,7 @@ fn the_same_seed_gives_identical_recordings_and_another_seed_does_not() {
             panic!("{channel}: message #{i} differs between two runs with seed 7");
         }
     }
-    let c = payloads(&record(&scratch, &scenario, "8", "c"));
+    let c = record(&scratch, &scenario, "8", "c").payloads();
     assert_ne!(
         a["/v0/cloud"], c["/v0/cloud"],
         "seed 8 produced the same noisy clouds as seed 7"

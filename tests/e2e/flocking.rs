@@ -154,17 +154,6 @@ fn the_lyapunov_function_does_not_rise_on_an_obstacle_free_run() {
     assert!(v_end < 0.05 * v0, "V fell only from {v0} to {v_end}");
 }
 
-/// Payloads per channel, in recorded order (the wall-clock statistics excepted).
-fn payloads(rec: &Recording) -> BTreeMap<String, Vec<Vec<u8>>> {
-    let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
-    for m in &rec.messages {
-        if m.topic != "/stats" {
-            out.entry(m.topic.clone()).or_default().push(m.data.clone());
-        }
-    }
-    out
-}
-
 fn n20(scratch: &Scratch, per_process: Option<u32>) -> PathBuf {
     let name = per_process.map_or("all".to_string(), |p| format!("per{p}"));
     let mut edits = vec![
@@ -195,7 +184,7 @@ fn grouping_agents_into_processes_changes_nothing_in_the_recording() {
         t1.contains("spawned consensus process 0 (agents 0–19)"),
         "{t1}"
     );
-    let base = payloads(&one);
+    let base = one.payloads();
     assert!(base["/swarm/beacon"].len() >= 400, "beacon frames");
     for per in [4, 1] {
         let (rec, t) = record(&scratch, &n20(&scratch, Some(per)), &format!("per{per}"));
@@ -208,7 +197,7 @@ fn grouping_agents_into_processes_changes_nothing_in_the_recording() {
             )),
             "{t}"
         );
-        let other = payloads(&rec);
+        let other = rec.payloads();
         assert_eq!(
             base.keys().collect::<Vec<_>>(),
             other.keys().collect::<Vec<_>>(),

@@ -56,6 +56,18 @@ impl Recording {
     }
 
     /// Every message of `topic` decoded as `T`, in recorded order.
+    /// Payloads per channel, in recorded order, without the wall-clock `/stats`
+    /// (what two runs of one seed must share byte for byte).
+    pub fn payloads(&self) -> BTreeMap<String, Vec<Vec<u8>>> {
+        let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
+        for m in &self.messages {
+            if m.topic != "/stats" {
+                out.entry(m.topic.clone()).or_default().push(m.data.clone());
+            }
+        }
+        out
+    }
+
     /// Every message of a swarm slice topic (`/swarm/state`, …): header and elements.
     pub fn swarm<E: PlainOldDataWithoutPadding>(
         &self,
