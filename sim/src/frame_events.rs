@@ -5,6 +5,7 @@
 
 use aviary_interfaces::msgs::{event_kind, Event, Header};
 
+use crate::contact_pairs::ContactPairs;
 use crate::vehicle::SimVehicle;
 use crate::world::World;
 
@@ -89,91 +90,13 @@ pub fn start_contacts(vehicles: &mut [SimVehicle], world: &World) -> Vec<Vehicle
     events
 }
 
-/// The vehicle pairs `(i, j)`, `i < j`, close enough to touch: every pair for a few
-/// vehicles, else those a KD-tree (kiddo) finds within the largest contact distance,
-/// so a swarm's contact test is O(n log n), not O(n²).
-enum ClosePairs {
-    /// Every pair of `n` vehicles (no allocation: the single-vehicle chapters run this
-    /// at every physics step).
-    All(usize),
-    /// Per vehicle `i`, its partners `j > i`, ascending.
-    Near(Vec<Vec<usize>>),
-}
-
-impl ClosePairs {
-    /// Below this many vehicles every pair is tested.
-    const ALL_PAIRS_BELOW: usize = 32;
-
-    fn of(vehicles: &[SimVehicle]) -> Self {
-        let n = vehicles.len();
-        if n < Self::ALL_PAIRS_BELOW {
-            return ClosePairs::All(n);
-        }
-        let reach = 2.0
-            * vehicles
-                .iter()
-                .map(|v| v.model.radius())
-                .fold(0.0, f64::max);
-        let mut tree: kiddo::KdTree<f64, 3> = kiddo::KdTree::with_capacity(n);
-        let mut finite = vec![false; n];
-        for (i, v) in vehicles.iter().enumerate() {
-            let p = v.position();
-            if p.iter().all(|x| x.is_finite()) {
-                finite[i] = true;
-                tree.add(&[p.x, p.y, p.z], i as u64);
-            }
-        }
-        let partners = (0..n)
-            .map(|i| {
-                if !finite[i] {
-                    return Vec::new();
-                }
-                let p = vehicles[i].position();
-                let mut js: Vec<usize> = tree
-                    .within_unsorted::<kiddo::SquaredEuclidean>(&[p.x, p.y, p.z], reach * reach)
-                    .into_iter()
-                    .map(|nb| nb.item as usize)
-                    .filter(|&j| j > i)
-                    .collect();
-                js.sort_unstable();
-                js
-            })
-            .collect();
-        ClosePairs::Near(partners)
-    }
-
-    /// The partners `j > i` of vehicle `i`, ascending.
-    fn partners(&self, i: usize) -> Partners<'_> {
-        match self {
-            ClosePairs::All(n) => Partners::All((i + 1)..*n),
-            ClosePairs::Near(p) => Partners::Near(p.get(i).map_or(&[][..], Vec::as_slice).iter()),
-        }
-    }
-}
-
-/// The partners of one vehicle (either kind of [`ClosePairs`], without boxing).
-enum Partners<'a> {
-    All(std::ops::Range<usize>),
-    Near(std::slice::Iter<'a, usize>),
-}
-
-impl Iterator for Partners<'_> {
-    type Item = usize;
-
-    fn next(&mut self) -> Option<usize> {
-        match self {
-            Partners::All(r) => r.next(),
-            Partners::Near(it) => it.next().copied(),
-        }
-    }
-}
-
 /// Contacts and goals after the vehicles were integrated to `frame` (sim time
 /// `stamp_ns` [ns]); a vehicle within `goal_tolerance` [m] of its goal for the first
 /// time gets `goal_reached_at = frame`.
 pub fn after_step(
     vehicles: &mut [SimVehicle],
     world: &World,
+    pairs: &mut ContactPairs,
     frame: u64,
     stamp_ns: u64,
     goal_tolerance: &dyn Fn(usize) -> f64,
@@ -183,7 +106,7 @@ pub fn after_step(
         goal_reached: false,
         non_finite: None,
     };
-    let pairs = ClosePairs::of(vehicles);
+    pairs.update(vehicles);
     for i in 0..vehicles.len() {
         if vehicles[i].update_contact(world) {
             let v = &vehicles[i];
@@ -304,19 +227,85 @@ mod tests {
             let p12 = vs[12].position();
             quad(&mut vs[13]).state.position = p12 + Vec3::new(0.1, 0.0, 0.0);
             let w = world();
-            let e = after_step(&mut vs, &w, 1, 1_000_000, &|_| 0.2);
-            let pairs: Vec<String> = e
+            let mut pairs = ContactPairs::new();
+            let e = after_step(&mut vs, &w, &mut pairs, 1, 1_000_000, &|_| 0.2);
+            let found: Vec<String> = e
                 .events
                 .iter()
                 .filter(|e| e.event.kind == event_kind::COLLISION)
                 .map(|e| e.event.text_str())
                 .collect();
             assert_eq!(
-                pairs,
+                found,
                 vec!["uav12 and uav13 collided (distance 0.100 m)"],
                 "n = {n}"
             );
         }
+    }
+
+    #[test]
+    fn the_neighbour_list_reports_every_contact_every_pair_testing_finds() {
+        // 80 vehicles random-walking in a 12 m cube (radius ≈ 0.25 m, steps up to
+        // 0.2 m): at every step the contacts reported through the kept list are
+        // exactly the pairs within the sum of radii, and the list is rebuilt far
+        // less often than every step.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let n = 80;
+        let mut vs: Vec<SimVehicle> = (0..n)
+            .map(|i| {
+                let p = [
+                    rng.random_range(0.0..12.0),
+                    rng.random_range(0.0..12.0),
+                    50.0,
+                ];
+                vehicle(i as u32, p, [500.0, 0.0, 50.0])
+            })
+            .collect();
+        let w = World::new(vec![]).expect("empty world");
+        let mut pairs = ContactPairs::new();
+        let (steps, mut touching_seen) = (300u64, 0);
+        for frame in 1..=steps {
+            for v in vs.iter_mut() {
+                let d = Vec3::new(
+                    rng.random_range(-0.2..0.2),
+                    rng.random_range(-0.2..0.2),
+                    rng.random_range(-0.2..0.2),
+                );
+                let q = quad(v);
+                q.state.position = (q.state.position + d).map(|x| x.clamp(0.0, 12.0));
+            }
+            let e = after_step(&mut vs, &w, &mut pairs, frame, frame * 1_000_000, &|_| 0.0);
+            let reported: Vec<(usize, String)> = e
+                .events
+                .iter()
+                .filter(|e| e.event.kind == event_kind::COLLISION)
+                .map(|e| (e.vehicle, e.event.text_str()))
+                .collect();
+            let mut expected = Vec::new();
+            for i in 0..n {
+                for j in (i + 1)..n {
+                    let (a, b) = (&vs[i], &vs[j]);
+                    let d = (a.position() - b.position()).norm();
+                    if d <= a.model.radius() + b.model.radius() {
+                        let text =
+                            format!("{} and {} collided (distance {d:.3} m)", a.name, b.name);
+                        expected.push((i, text));
+                    }
+                }
+            }
+            touching_seen += expected.len();
+            assert_eq!(reported, expected, "frame {frame}");
+        }
+        assert!(
+            touching_seen > 10,
+            "the walk must produce contacts ({touching_seen})"
+        );
+        assert!(
+            pairs.rebuilds() < steps / 2,
+            "{} rebuilds in {steps} steps",
+            pairs.rebuilds()
+        );
     }
 
     /// A ball of radius 1 m at (5, 0, 2).
@@ -350,15 +339,16 @@ mod tests {
     #[test]
     fn a_contact_is_reported_when_it_starts_not_while_it_lasts() {
         let w = world();
+        let mut pairs = ContactPairs::new();
         let mut vs = vec![vehicle(0, [0.0, 0.0, 2.0], [0.0, 9.0, 2.0])];
-        assert!(after_step(&mut vs, &w, 1, 1_000_000, &|_| 0.2)
+        assert!(after_step(&mut vs, &w, &mut pairs, 1, 1_000_000, &|_| 0.2)
             .events
             .is_empty());
         quad(&mut vs[0]).state.position = Vec3::new(3.9, 0.0, 2.0);
-        let e = after_step(&mut vs, &w, 2, 2_000_000, &|_| 0.2);
+        let e = after_step(&mut vs, &w, &mut pairs, 2, 2_000_000, &|_| 0.2);
         assert_eq!(kinds(&e), vec![(0, event_kind::COLLISION)]);
         assert_eq!(e.events[0].event.value, vs[0].clearance);
-        assert!(after_step(&mut vs, &w, 3, 3_000_000, &|_| 0.2)
+        assert!(after_step(&mut vs, &w, &mut pairs, 3, 3_000_000, &|_| 0.2)
             .events
             .is_empty());
     }
@@ -366,12 +356,13 @@ mod tests {
     #[test]
     fn vehicle_contacts_go_to_the_lower_index_every_frame_they_last() {
         let w = world();
+        let mut pairs = ContactPairs::new();
         let mut vs = vec![
             vehicle(0, [0.0, 0.0, 2.0], [0.0, 9.0, 2.0]),
             vehicle(1, [0.0, 0.1, 2.0], [0.0, 9.0, 2.0]),
         ];
         for frame in 1..3 {
-            let e = after_step(&mut vs, &w, frame, frame * 1_000_000, &|_| 0.2);
+            let e = after_step(&mut vs, &w, &mut pairs, frame, frame * 1_000_000, &|_| 0.2);
             assert_eq!(kinds(&e), vec![(0, event_kind::COLLISION)]);
             assert!((e.events[0].event.value - 0.1).abs() < 1e-12, "distance");
         }
@@ -380,13 +371,14 @@ mod tests {
     #[test]
     fn a_goal_is_reached_once_and_stamped_with_its_frame() {
         let w = world();
+        let mut pairs = ContactPairs::new();
         let mut vs = vec![vehicle(0, [0.0, 0.0, 2.0], [0.0, 0.1, 2.0])];
-        let e = after_step(&mut vs, &w, 4, 4_000_000, &|_| 0.2);
+        let e = after_step(&mut vs, &w, &mut pairs, 4, 4_000_000, &|_| 0.2);
         assert!(e.goal_reached);
         assert_eq!(kinds(&e), vec![(0, event_kind::GOAL_REACHED)]);
         assert_eq!(e.events[0].event.value, 4e-3, "sim time [s]");
         assert_eq!(vs[0].goal_reached_at, Some(4));
-        let e = after_step(&mut vs, &w, 5, 5_000_000, &|_| 0.2);
+        let e = after_step(&mut vs, &w, &mut pairs, 5, 5_000_000, &|_| 0.2);
         assert!(!e.goal_reached && e.events.is_empty());
         assert_eq!(vs[0].goal_reached_at, Some(4));
     }
@@ -394,13 +386,14 @@ mod tests {
     #[test]
     fn a_non_finite_state_stops_the_checks_at_that_vehicle() {
         let w = world();
+        let mut pairs = ContactPairs::new();
         let mut vs = vec![
             vehicle(0, [0.0, 0.0, 2.0], [0.0, 0.1, 2.0]),
             vehicle(1, [0.0, 5.0, 2.0], [0.0, 9.0, 2.0]),
             vehicle(2, [0.0, -5.0, 2.0], [0.0, -5.1, 2.0]),
         ];
         quad(&mut vs[1]).state.velocity.x = f64::NAN;
-        let e = after_step(&mut vs, &w, 9, 9_000_000, &|_| 0.2);
+        let e = after_step(&mut vs, &w, &mut pairs, 9, 9_000_000, &|_| 0.2);
         assert_eq!(
             e.non_finite,
             Some(NonFiniteState {

@@ -4,6 +4,7 @@
 // Field docs carry units in brackets (`[m/s]`), which rustdoc would read as links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod contact_pairs;
 pub mod dynamics;
 pub mod frame_events;
 pub mod frame_timing;

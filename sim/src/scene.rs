@@ -4,6 +4,7 @@ use aviary_interfaces::math::{Quat, Vec3};
 use aviary_interfaces::scenario::{CameraConfig, ObstacleConfig, Scenario, WorldConfig};
 use aviary_interfaces::schedule::Schedule;
 
+use crate::contact_pairs::ContactPairs;
 use crate::sensors::SensorFactory;
 use crate::vehicle::{SimVehicle, VehicleError};
 use crate::world::{DepthCameraParams, ObstacleShape, World, WorldError};
@@ -29,6 +30,8 @@ pub struct Sim {
     pub world: World,
     /// The vehicles, in scenario order.
     pub vehicles: Vec<SimVehicle>,
+    /// The vehicle pairs that may touch, kept across steps.
+    pub contacts: ContactPairs,
 }
 
 impl Sim {
@@ -44,6 +47,7 @@ impl Sim {
             schedule,
             world,
             vehicles,
+            contacts: ContactPairs::new(),
         })
     }
 }

@@ -198,6 +198,6 @@ impl SimVehicle {
 
     /// Whether the model's state is finite.
     pub fn is_finite(&self) -> bool {
-        self.model.kinematics().is_finite()
+        self.model.is_finite()
     }
 }

@@ -274,6 +274,7 @@ impl InProcessGroup {
         let found = after_step(
             &mut self.sim.vehicles,
             &self.sim.world,
+            &mut self.sim.contacts,
             self.frame,
             stamp,
             &|_| self.goal_tolerance,

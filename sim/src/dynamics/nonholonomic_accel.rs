@@ -202,7 +202,7 @@ pub fn check_input(
     if limits.dims == Dims::Planar && alpha_theta != 0.0 {
         return Err(FlightPathInPlanar { value: alpha_theta });
     }
-    let norm = alpha_theta.hypot(alpha_psi);
+    let norm = norm2([alpha_theta, alpha_psi]);
     if norm > limits.alpha_max * (1.0 + BOUND_TOLERANCE) {
         return Err(OutOfRange {
             field: "angular_acceleration",
@@ -253,8 +253,11 @@ pub fn direction(angles: [f64; 2]) -> Vec3 {
 /// `(∂r/∂θ, ∂r/∂ψ)` at `Θ`.
 pub fn direction_partials(angles: [f64; 2]) -> (Vec3, Vec3) {
     let [theta, psi] = angles;
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    partials_of(theta.sin_cos(), psi.sin_cos())
+}
+
+/// `(∂r/∂θ, ∂r/∂ψ)` from `(sin θ, cos θ)` and `(sin ψ, cos ψ)`.
+fn partials_of((st, ct): (f64, f64), (sp, cp): (f64, f64)) -> (Vec3, Vec3) {
     (
         Vec3::new(-st * cp, -st * sp, ct),
         Vec3::new(-ct * sp, ct * cp, 0.0),
@@ -268,9 +271,19 @@ pub fn velocity(state: &NonholonomicAccelState) -> Vec3 {
 
 /// `q̈ = a r(Θ) + v (∂r/∂θ Ω_θ + ∂r/∂ψ Ω_ψ)` [m/s²], world ENU, under `input`.
 pub fn acceleration(state: &NonholonomicAccelState, input: &NonholonomicAccelInput) -> Vec3 {
-    let (d_theta, d_psi) = direction_partials(state.angles);
-    direction(state.angles) * input.acceleration
-        + (d_theta * state.rates[0] + d_psi * state.rates[1]) * state.speed
+    rates_of(state, input).1
+}
+
+/// `(q̇, q̈)` ([`velocity`], [`acceleration`]) from one `sin_cos` per angle.
+pub fn rates_of(state: &NonholonomicAccelState, input: &NonholonomicAccelInput) -> (Vec3, Vec3) {
+    let (theta, psi) = (state.angles[0].sin_cos(), state.angles[1].sin_cos());
+    let ((st, ct), (sp, cp)) = (theta, psi);
+    let r = Vec3::new(ct * cp, ct * sp, st);
+    let (d_theta, d_psi) = partials_of(theta, psi);
+    (
+        r * state.speed,
+        r * input.acceleration + (d_theta * state.rates[0] + d_psi * state.rates[1]) * state.speed,
+    )
 }
 
 /// Body → world `R = Rz(ψ) Ry(−θ)`: body x = `r(Θ)`, body y = `[−sin ψ, cos ψ, 0]`
@@ -289,6 +302,62 @@ pub fn body_rates(angles: [f64; 2], rates: [f64; 2]) -> Vec3 {
     let (st, ct) = angles[0].sin_cos();
     let [omega_theta, omega_psi] = rates;
     Vec3::new(omega_psi * st, -omega_theta, omega_psi * ct)
+}
+
+/// Largest angle offset [rad] for which [`AngleTrig`] uses its series (module doc of
+/// the type): the truncation error is below 1e-16 there.
+const SERIES_OFFSET: f64 = 0.0625;
+
+/// `sin` and `cos` of angles near `Θ(0)` from one `sin_cos` of `Θ(0)` per step: for an
+/// offset `δ = x − x₀` with `|δ| ≤ 0.0625`, `sin x = sin x₀ cos δ + cos x₀ sin δ` and
+/// `cos x = cos x₀ cos δ − sin x₀ sin δ`, with `sin δ`, `cos δ` from their Taylor series
+/// to `δ⁷` and `δ⁸` (remainders `δ⁹/9!` < 4e-17 and `δ¹⁰/10!` < 3e-19). Larger offsets
+/// take `sin_cos` directly. The quadrature evaluates `r(Θ)` three times per sub-step,
+/// so this turns six `sin_cos` calls of a step into two.
+#[derive(Debug, Clone, Copy)]
+struct AngleTrig {
+    base: [f64; 2],
+    sin: [f64; 2],
+    cos: [f64; 2],
+}
+
+impl AngleTrig {
+    fn at(base: [f64; 2]) -> Self {
+        let (s0, c0) = base[0].sin_cos();
+        let (s1, c1) = base[1].sin_cos();
+        AngleTrig {
+            base,
+            sin: [s0, s1],
+            cos: [c0, c1],
+        }
+    }
+
+    /// `(sin x, cos x)` for angle `k` (0: θ, 1: ψ).
+    fn sin_cos(&self, k: usize, x: f64) -> (f64, f64) {
+        let d = x - self.base[k];
+        if d.abs() > SERIES_OFFSET || !d.is_finite() {
+            return x.sin_cos();
+        }
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+        let (s0, c0) = (self.sin[k], self.cos[k]);
+        (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+    }
+
+    /// [`direction`] at `angles`.
+    fn direction(&self, angles: [f64; 2]) -> Vec3 {
+        let (st, ct) = self.sin_cos(0, angles[0]);
+        let (sp, cp) = self.sin_cos(1, angles[1]);
+        Vec3::new(ct * cp, ct * sp, st)
+    }
+}
+
+/// `‖w‖` of a 2-vector. Not `f64::hypot` (several times slower, and its guard against
+/// overflow is not needed: beyond 1e154 the result is `inf` and refused as out of
+/// range, as it should be).
+fn norm2(w: [f64; 2]) -> f64 {
+    (w[0] * w[0] + w[1] * w[1]).sqrt()
 }
 
 /// `(v, Θ, Ω)` at time `t` [s] into a step from `state` under `input` (exact).
@@ -313,7 +382,7 @@ fn at(
 /// Number of position sub-steps over `dt` (module doc): `‖ΔΘ‖ ≤ max ‖Ω‖ h + ‖α‖ h²/2`
 /// per sub-step `h` is kept ≤ [`MAX_SUBSTEP_SWEEP`].
 fn substeps(state: &NonholonomicAccelState, input: &NonholonomicAccelInput, dt: f64) -> u32 {
-    let norm = |w: [f64; 2]| w[0].hypot(w[1]);
+    let norm = norm2;
     let (_, _, end_rates) = at(state, input, dt);
     // ‖Ω(t)‖ is convex in t: its maximum over the step is at an end.
     let rate = norm(state.rates).max(norm(end_rates));
@@ -344,9 +413,10 @@ fn flow_in(
     n: u32,
 ) -> NonholonomicAccelState {
     let n = n.max(1);
+    let trig = AngleTrig::at(state.angles);
     let f = |t: f64| {
         let (v, angles, _) = at(state, input, t);
-        direction(angles) * v
+        trig.direction(angles) * v
     };
     let h = dt / f64::from(n);
     let mut position = state.position;
@@ -470,6 +540,27 @@ mod tests {
             + (a.speed - b.speed).abs()
             + d(a.angles, b.angles)
             + d(a.rates, b.rates)
+    }
+
+    #[test]
+    fn angle_trig_matches_sin_cos_to_rounding() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut worst: f64 = 0.0;
+        for _ in 0..20_000 {
+            let base = [rng.random_range(-10.0..10.0), rng.random_range(-1e3..1e3)];
+            let trig = AngleTrig::at(base);
+            let spread = if rng.random_bool(0.8) {
+                SERIES_OFFSET
+            } else {
+                1.0
+            };
+            let angles = base.map(|b| b + rng.random_range(-spread..spread));
+            let got = trig.direction(angles);
+            let want = direction(angles);
+            worst = worst.max((got - want).amax());
+        }
+        assert!(worst < 4e-16, "largest difference {worst:e}");
     }
 
     #[test]

@@ -148,6 +148,12 @@ pub trait VehicleModel: Send {
     }
     /// Position [m], world ENU (cheaper than [`VehicleModel::kinematics`]).
     fn position(&self) -> Vec3;
+    /// Whether the state is finite (checked after every physics step). Default:
+    /// [`Kinematics::is_finite`]; a model whose kinematics cost trigonometry checks
+    /// its own state instead.
+    fn is_finite(&self) -> bool {
+        self.kinematics().is_finite()
+    }
     /// Radius of the collision sphere [m].
     fn radius(&self) -> f64;
     /// The concrete model, for tests and tools.

@@ -24,7 +24,7 @@ use super::{
     command_as, positive, AgentCoordinates, CommandError, Kinematics, ModelStepError, VehicleModel,
 };
 use crate::dynamics::nonholonomic_accel::{
-    acceleration, attitude, body_rates, check_input, step, velocity, Dims, NonholonomicAccelInput,
+    attitude, body_rates, check_input, rates_of, step, Dims, NonholonomicAccelInput,
     NonholonomicAccelLimits, NonholonomicAccelState,
 };
 
@@ -191,10 +191,11 @@ impl VehicleModel for NonholonomicAccelModel {
 
     fn kinematics(&self) -> Kinematics {
         let s = &self.state;
+        let (velocity, acceleration) = rates_of(s, &self.input);
         Kinematics {
             position: s.position,
-            velocity: velocity(s),
-            acceleration: acceleration(s, &self.input),
+            velocity,
+            acceleration,
             attitude: attitude(s.angles),
             angular_velocity: body_rates(s.angles, s.rates),
             rotor_speeds: [0.0; 4],
@@ -211,6 +212,14 @@ impl VehicleModel for NonholonomicAccelModel {
 
     fn position(&self) -> Vec3 {
         self.state.position
+    }
+
+    fn is_finite(&self) -> bool {
+        // Kinematics are finite iff the state is (r(Θ) is bounded): no trigonometry.
+        let s = &self.state;
+        s.position.iter().all(|x| x.is_finite())
+            && s.speed.is_finite()
+            && s.angles.iter().chain(&s.rates).all(|x| x.is_finite())
     }
 
     fn radius(&self) -> f64 {

@@ -242,6 +242,7 @@ impl<'a> FrameLoop<'a> {
         let found = after_step(
             &mut self.sim.vehicles,
             &self.sim.world,
+            &mut self.sim.contacts,
             frame,
             stamp,
             &|v| sc.goal_tolerance(v),
