@@ -328,7 +328,15 @@ impl AgentHost {
         let mut commands = Vec::with_capacity(self.agents.len());
         let mut records = Vec::with_capacity(self.agents.len());
         for (agent, own) in self.agents.iter_mut().zip(own_states) {
-            let delivered = self.radio.deliver(agent.vehicle());
+            // The agent narrows to its `nearest = k` itself; the radio can skip
+            // collecting what that would drop (the same beacons either way).
+            let delivered = match self.params.neighbours {
+                Neighbours::Nearest(k) => {
+                    self.radio
+                        .deliver_nearest(agent.vehicle(), own.position(), k as usize)
+                }
+                Neighbours::All => self.radio.deliver(agent.vehicle()),
+            };
             let (command, record) =
                 agent
                     .step(&self.params, own, delivered, dt)

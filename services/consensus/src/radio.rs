@@ -165,18 +165,26 @@ impl<'a> Delivered<'a> {
     /// (distances are then all NaN and compare as equal).
     pub fn nearest(mut self, own_position: Vec3, k: usize) -> Self {
         if self.beacons.len() > k {
-            let key = |b: &Beacon| {
-                let d = (b.position() - own_position).norm_squared();
-                if d.is_nan() {
-                    f64::INFINITY
-                } else {
-                    d
-                }
+            // Each distance once; (distance, vehicle) is a total order (vehicles are
+            // distinct), so the selected set does not depend on the input order.
+            let mut keyed: Vec<(f64, &'a Beacon)> = self
+                .beacons
+                .iter()
+                .map(|&b| {
+                    let d = (b.position() - own_position).norm_squared();
+                    (if d.is_nan() { f64::INFINITY } else { d }, b)
+                })
+                .collect();
+            let order = |a: &(f64, &Beacon), b: &(f64, &Beacon)| {
+                a.0.total_cmp(&b.0).then(a.1.vehicle.cmp(&b.1.vehicle))
             };
-            self.beacons
-                .sort_by(|a, b| key(a).total_cmp(&key(b)).then(a.vehicle.cmp(&b.vehicle)));
-            self.beacons.truncate(k);
-            self.beacons.sort_by_key(|b| b.vehicle);
+            if k > 0 {
+                keyed.select_nth_unstable_by(k - 1, order);
+            }
+            keyed.truncate(k);
+            self.beacons.clear();
+            self.beacons.extend(keyed.iter().map(|&(_, b)| b));
+            self.beacons.sort_unstable_by_key(|b| b.vehicle);
         }
         self
     }
@@ -223,18 +231,25 @@ struct SpatialIndex {
 impl SpatialIndex {
     fn build(step: u64, beacons: &[Beacon]) -> Self {
         let mut tree: KdTree<f64, 3> = KdTree::with_capacity(beacons.len().max(1));
+        // +0.0 for −0.0: the tree compares with ==, so they are one point.
+        let key = |b: &Beacon| {
+            b.position
+                .map(|x| if x == 0.0 { 0.0_f64 } else { x }.to_bits())
+        };
+        let mut order: Vec<&Beacon> = beacons.iter().filter(|b| valid_position(b)).collect();
+        order.sort_unstable_by_key(|b| (key(b), b.vehicle));
         let mut groups: Vec<Vec<u32>> = Vec::new();
-        let mut seen: std::collections::HashMap<[u64; 3], usize> = std::collections::HashMap::new();
-        for b in beacons.iter().filter(|b| valid_position(b)) {
-            // +0.0 for −0.0: the tree compares with ==, so they are one point.
-            let p = b.position.map(|x| if x == 0.0 { 0.0 } else { x });
-            let key = p.map(f64::to_bits);
-            let group = *seen.entry(key).or_insert_with(|| {
-                tree.add(&p, groups.len() as u64);
+        let mut last = None;
+        for b in order {
+            let k = key(b);
+            if last != Some(k) {
+                tree.add(&k.map(f64::from_bits), groups.len() as u64);
                 groups.push(Vec::new());
-                groups.len() - 1
-            });
-            groups[group].push(b.vehicle);
+                last = Some(k);
+            }
+            if let Some(g) = groups.last_mut() {
+                g.push(b.vehicle);
+            }
         }
         Self { step, tree, groups }
     }
@@ -344,12 +359,76 @@ impl Radio {
             .filter(|&&j| j != receiver)
             .map(|&j| &set[j as usize])
             .filter(|b| (b.position() - q_i).norm() <= r_c)
+            // u ∈ [0, 1) always passes a zero loss: no draw needed.
             .filter(|b| {
-                link_draw(self.config.seed, index.step, b.vehicle, receiver) >= self.config.loss
+                self.config.loss == 0.0
+                    || link_draw(self.config.seed, index.step, b.vehicle, receiver)
+                        >= self.config.loss
             })
             .collect();
-        beacons.sort_by_key(|b| b.vehicle);
+        beacons.sort_unstable_by_key(|b| b.vehicle);
         Delivered { receiver, beacons }
+    }
+}
+
+impl Radio {
+    /// `deliver(receiver).nearest(own_position, k)` — the same beacons — without
+    /// collecting every beacon in range when that is provably unnecessary: with no
+    /// loss and the receiver at its own delivered position (no delay), the tree's `m`
+    /// nearest entries within `r_c` (sorted) hold the `k` nearest others once the
+    /// `k`-th of them is strictly closer than the farthest entry returned (nothing
+    /// unreturned can tie or beat it); otherwise `m` doubles, and every other case
+    /// takes the full path.
+    pub fn deliver_nearest(&self, receiver: u32, own_position: Vec3, k: usize) -> Delivered<'_> {
+        let full = || self.deliver(receiver).nearest(own_position, k);
+        let (Some(index), Some(m0)) = (&self.index, std::num::NonZeroUsize::new(k + 2)) else {
+            return full();
+        };
+        if self.config.loss != 0.0 {
+            return full();
+        }
+        let Some((_, set)) = self.ring.iter().find(|(s, _)| *s == index.step) else {
+            return full();
+        };
+        let Some(own) = set.get(receiver as usize).filter(|b| valid_position(b)) else {
+            return full();
+        };
+        if own.position() != own_position {
+            return full();
+        }
+        let r_c = self.config.range;
+        let key = |b: &Beacon| (b.position() - own_position).norm_squared();
+        let mut m = m0;
+        loop {
+            let entries = index.tree.nearest_n_within::<SquaredEuclidean>(
+                &own.position,
+                r_c * r_c * (1.0 + 1e-9),
+                m,
+                true,
+            );
+            let complete = entries.len() < m.get();
+            let mut found: Vec<(f64, &Beacon)> = entries
+                .iter()
+                .flat_map(|e| index.groups[e.item as usize].iter())
+                .filter(|&&j| j != receiver)
+                .map(|&j| &set[j as usize])
+                .filter(|b| (b.position() - own_position).norm() <= r_c)
+                .map(|b| (key(b), b))
+                .collect();
+            found.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.vehicle.cmp(&b.1.vehicle)));
+            let farthest = entries.last().map_or(0.0, |e| e.distance);
+            let settled = found.len() >= k && found[k - 1].0 < farthest * (1.0 - 1e-9);
+            if complete || settled {
+                found.truncate(k);
+                let mut beacons: Vec<&Beacon> = found.into_iter().map(|(_, b)| b).collect();
+                beacons.sort_unstable_by_key(|b| b.vehicle);
+                return Delivered { receiver, beacons };
+            }
+            match m.checked_mul(std::num::NonZeroUsize::MIN.saturating_add(1)) {
+                Some(next) if next.get() <= index.groups.len() + 1 => m = next,
+                _ => return full(),
+            }
+        }
     }
 }
 
@@ -395,6 +474,44 @@ mod tests {
             seed,
         })
         .expect("valid")
+    }
+
+    #[test]
+    fn nearest_delivery_is_the_full_delivery_narrowed() {
+        // Random and lattice swarms (ties at equal distances, coincident agents),
+        // several ranges and k: the fast path gives exactly the narrowed full
+        // delivery, also where it must fall back (loss, delay).
+        let mut rng = Pcg64::seed_from_u64(77);
+        for case in 0..60 {
+            let n = rng.random_range(2..150);
+            let mut q: Vec<Vec3> = if case % 3 == 0 {
+                (0..n)
+                    .map(|i| Vec3::new((i % 5) as f64, ((i / 5) % 5) as f64, (i / 25) as f64) * 2.0)
+                    .collect()
+            } else {
+                let half = rng.random_range(3.0..40.0);
+                random_positions(&mut rng, n, half)
+            };
+            if case % 4 == 0 {
+                q[n - 1] = q[0];
+            }
+            let set = beacons(&q);
+            let (loss, delay) = match case % 5 {
+                0 => (0.3, 0),
+                1 => (0.0, 1),
+                _ => (0.0, 0),
+            };
+            let mut r = radio(rng.random_range(1.0..15.0), loss, delay, 9);
+            r.push(0, &set).expect("push");
+            r.push(1, &set).expect("push");
+            for k in [1usize, 2, 3, 7] {
+                for (i, &qi) in q.iter().enumerate() {
+                    let fast = ids(&r.deliver_nearest(i as u32, qi, k));
+                    let full = ids(&r.deliver(i as u32).nearest(qi, k));
+                    assert_eq!(fast, full, "case {case}, k {k}, receiver {i}");
+                }
+            }
+        }
     }
 
     #[test]

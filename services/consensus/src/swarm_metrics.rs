@@ -4,8 +4,8 @@
 //! consensus of Theorem (ii)) and the connectivity of the communication graph with
 //! its algebraic connectivity λ2 (the second-smallest eigenvalue of the graph
 //! Laplacian; > 0 iff the graph is connected). Neighbour queries use one KD-tree per
-//! frame (kiddo), so a frame of n agents costs O(n log n) (λ2 aside, see
-//! [`algebraic_connectivity`]).
+//! frame (kiddo) and one range query per agent, so a frame of n agents costs
+//! O(n log n) (λ2 aside, see [`algebraic_connectivity`]).
 
 use aviary_interfaces::math::Vec3;
 use aviary_interfaces::msgs::AgentState;
@@ -28,24 +28,84 @@ pub struct FrameMetrics {
     pub connected: bool,
 }
 
-/// The positions of `states`, and a KD-tree over the finite ones.
-fn tree_of(states: &[AgentState]) -> (Vec<Vec3>, KdTree<f64, 3>) {
-    let q: Vec<Vec3> = states.iter().map(AgentState::position).collect();
-    let mut tree: KdTree<f64, 3> = KdTree::with_capacity(q.len().max(1));
-    let mut seen = std::collections::HashSet::new();
-    for (i, p) in q.iter().enumerate() {
-        // kiddo's mutable tree refuses > 32 identical points: keep one per position
-        // (coincident agents are at distance 0 whatever the tree says).
-        let key = (p.x.to_bits(), p.y.to_bits(), p.z.to_bits());
-        if p.iter().all(|x| x.is_finite()) && seen.insert(key) {
-            tree.add(&[p.x, p.y, p.z], i as u64);
+/// The distinct finite positions of `q` in a KD-tree (kiddo's mutable tree refuses
+/// more than 32 identical points), with the agents sharing each entry.
+struct PositionIndex {
+    tree: KdTree<f64, 3>,
+    /// Agents at tree entry `e`: `agents[starts[e]..starts[e + 1]]`, ascending.
+    starts: Vec<usize>,
+    agents: Vec<u32>,
+}
+
+impl PositionIndex {
+    fn of(q: &[Vec3]) -> Self {
+        let mut tree: KdTree<f64, 3> = KdTree::with_capacity(q.len().max(1));
+        // +0.0 for −0.0: the tree compares with ==, so they are one point.
+        let key = |p: &Vec3| [p.x, p.y, p.z].map(|x| if x == 0.0 { 0.0_f64 } else { x }.to_bits());
+        let mut order: Vec<u32> = (0..q.len() as u32)
+            .filter(|&i| q[i as usize].iter().all(|x| x.is_finite()))
+            .collect();
+        order.sort_unstable_by_key(|&i| (key(&q[i as usize]), i));
+        let mut starts = Vec::new();
+        let mut last = None;
+        for (k, &i) in order.iter().enumerate() {
+            let at = key(&q[i as usize]);
+            if last != Some(at) {
+                tree.add(&at.map(f64::from_bits), starts.len() as u64);
+                starts.push(k);
+                last = Some(at);
+            }
+        }
+        starts.push(order.len());
+        PositionIndex {
+            tree,
+            starts,
+            agents: order,
         }
     }
-    (q, tree)
+
+    /// The agents at tree entry `e`.
+    fn at(&self, e: u64) -> &[u32] {
+        let e = e as usize;
+        match (self.starts.get(e), self.starts.get(e + 1)) {
+            (Some(&a), Some(&b)) => &self.agents[a..b],
+            _ => &[],
+        }
+    }
+
+    /// Whether two agents share a position.
+    fn has_coincident(&self) -> bool {
+        self.starts.len().saturating_sub(1) < self.agents.len()
+    }
+}
+
+/// Union–find over agent indices (path halving, union by index).
+struct Components(Vec<u32>);
+
+impl Components {
+    fn root(&mut self, mut i: u32) -> u32 {
+        while self.0[i as usize] != i {
+            let up = self.0[self.0[i as usize] as usize];
+            self.0[i as usize] = up;
+            i = up;
+        }
+        i
+    }
+
+    fn join(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.root(a), self.root(b));
+        if ra != rb {
+            self.0[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
 }
 
 /// The metrics of one frame of `states` (vehicle order), for the communication range
 /// `r_c`, the desired distance `d_ij` and the law's neighbour rule.
+///
+/// One range query per agent serves the formation error, the connectivity (union–find
+/// over the `r_c` links) and the minimum distance; only when no two agents are within
+/// `r_c` does the minimum distance take a nearest-neighbour query per agent.
 pub fn frame_metrics(
     states: &[AgentState],
     r_c: f64,
@@ -53,41 +113,67 @@ pub fn frame_metrics(
     neighbours: Neighbours,
 ) -> FrameMetrics {
     let n = states.len();
-    let (q, tree) = tree_of(states);
-    let mut min_distance = f64::INFINITY;
+    let q: Vec<Vec3> = states.iter().map(AgentState::position).collect();
+    let index = PositionIndex::of(&q);
+    let all_finite = index.agents.len() == n;
+    let mut min_distance = if index.has_coincident() {
+        0.0
+    } else {
+        f64::INFINITY
+    };
     let mut formation_error: f64 = 0.0;
-    // Coincident positions (dropped from the tree) are distance 0.
-    let mut positions = std::collections::HashSet::new();
-    for p in &q {
-        if !positions.insert((p.x.to_bits(), p.y.to_bits(), p.z.to_bits())) {
-            min_distance = 0.0;
-        }
-    }
+    let mut components = Components((0..n as u32).collect());
+    let mut within: Vec<(f64, u32)> = Vec::new();
     for (i, p) in q.iter().enumerate() {
         if !p.iter().all(|x| x.is_finite()) {
             continue;
         }
-        let at = [p.x, p.y, p.z];
-        if n > 1 {
-            for nb in tree.nearest_n::<SquaredEuclidean>(&at, 2) {
-                if nb.item as usize != i {
-                    min_distance = min_distance.min(nb.distance.sqrt());
-                }
+        within.clear();
+        for nb in index
+            .tree
+            .within_unsorted::<SquaredEuclidean>(&[p.x, p.y, p.z], r_c * r_c)
+        {
+            let d = nb.distance.sqrt();
+            within.extend(
+                index
+                    .at(nb.item)
+                    .iter()
+                    .filter(|&&j| j as usize != i)
+                    .map(|&j| (d, j)),
+            );
+        }
+        for &(d, j) in &within {
+            min_distance = min_distance.min(d);
+            if (j as usize) > i {
+                components.join(i as u32, j);
             }
         }
-        let mut within: Vec<(f64, usize)> = tree
-            .within_unsorted::<SquaredEuclidean>(&at, r_c * r_c)
-            .into_iter()
-            .filter(|nb| nb.item as usize != i)
-            .map(|nb| (nb.distance.sqrt(), nb.item as usize))
-            .collect();
-        within.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let k = match neighbours {
             Neighbours::All => within.len(),
             Neighbours::Nearest(k) => (k as usize).min(within.len()),
         };
+        if k > 0 && k < within.len() {
+            within.select_nth_unstable_by(k - 1, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        }
         for (d, _) in &within[..k] {
             formation_error = formation_error.max((d - d_ij).abs());
+        }
+    }
+    if min_distance == f64::INFINITY && n > 1 {
+        // No two agents within r_c: the nearest pair is farther, ask the tree.
+        for (i, p) in q
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.iter().all(|x| x.is_finite()))
+        {
+            for nb in index
+                .tree
+                .nearest_n::<SquaredEuclidean>(&[p.x, p.y, p.z], 2)
+            {
+                if index.at(nb.item).iter().any(|&j| j as usize != i) {
+                    min_distance = min_distance.min(nb.distance.sqrt());
+                }
+            }
         }
     }
     let mean = states.iter().fold(Vec3::zeros(), |a, s| a + s.velocity()) / n.max(1) as f64;
@@ -95,52 +181,13 @@ pub fn frame_metrics(
         .iter()
         .map(|s| (s.velocity() - mean).norm())
         .fold(0.0, f64::max);
+    let connected = n <= 1 || (all_finite && (0..n as u32).all(|i| components.root(i) == 0));
     FrameMetrics {
         min_distance,
         formation_error,
         velocity_spread,
-        connected: connected(&q, &tree, r_c),
+        connected,
     }
-}
-
-/// Whether the `r_c` disk graph over `q` is connected (breadth-first search over
-/// the KD-tree's range queries).
-fn connected(q: &[Vec3], tree: &KdTree<f64, 3>, r_c: f64) -> bool {
-    let n = q.len();
-    if n <= 1 {
-        return true;
-    }
-    if q.iter().any(|p| !p.iter().all(|x| x.is_finite())) {
-        return false;
-    }
-    // Agents at one position share one tree entry: group them.
-    let key = |p: &Vec3| (p.x.to_bits(), p.y.to_bits(), p.z.to_bits());
-    let mut same: std::collections::HashMap<(u64, u64, u64), Vec<usize>> =
-        std::collections::HashMap::new();
-    for (j, p) in q.iter().enumerate() {
-        same.entry(key(p)).or_default().push(j);
-    }
-    let mut seen = vec![false; n];
-    let mut stack = vec![0usize];
-    seen[0] = true;
-    let mut reached = 1;
-    while let Some(i) = stack.pop() {
-        let p = q[i];
-        for nb in tree.within_unsorted::<SquaredEuclidean>(&[p.x, p.y, p.z], r_c * r_c) {
-            let entry = q[nb.item as usize];
-            for &j in same.get(&key(&entry)).map_or(&[][..], Vec::as_slice) {
-                if !seen[j] {
-                    seen[j] = true;
-                    reached += 1;
-                    stack.push(j);
-                }
-            }
-        }
-        if reached == n {
-            return true;
-        }
-    }
-    reached == n
 }
 
 /// λ2 of the Laplacian `L = D − A` of the `r_c` disk graph (`a_ij = 1` within
@@ -217,6 +264,64 @@ mod tests {
         let m1 = frame_metrics(&s, 20.0, 5.0, Neighbours::Nearest(1));
         assert!((m1.formation_error - 3.0).abs() < 1e-12);
         assert_eq!(m1.min_distance, 2.0);
+    }
+
+    /// Every metric by brute force over all pairs.
+    fn brute(s: &[AgentState], r_c: f64, d_ij: f64, k: Option<usize>) -> (f64, f64, bool) {
+        let n = s.len();
+        let d = |i: usize, j: usize| (s[i].position() - s[j].position()).norm();
+        let mut min_distance = f64::INFINITY;
+        let mut error: f64 = 0.0;
+        for i in 0..n {
+            let mut near: Vec<(f64, usize)> = (0..n)
+                .filter(|&j| j != i)
+                .map(|j| (d(i, j), j))
+                .inspect(|&(dij, _)| min_distance = min_distance.min(dij))
+                .filter(|&(dij, _)| dij <= r_c)
+                .collect();
+            near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let take = k.unwrap_or(near.len()).min(near.len());
+            for (dij, _) in &near[..take] {
+                error = error.max((dij - d_ij).abs());
+            }
+        }
+        let mut seen = vec![false; n];
+        let mut stack = vec![0];
+        seen[0] = true;
+        while let Some(i) = stack.pop() {
+            for (j, seen_j) in seen.iter_mut().enumerate() {
+                if !*seen_j && d(i, j) <= r_c {
+                    *seen_j = true;
+                    stack.push(j);
+                }
+            }
+        }
+        (min_distance, error, seen.iter().all(|&x| x))
+    }
+
+    #[test]
+    fn one_range_query_per_agent_gives_the_brute_force_metrics() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        for case in 0..40 {
+            let n = rng.random_range(2..120);
+            let side = rng.random_range(5.0..80.0);
+            let mut ps: Vec<[f64; 3]> = (0..n)
+                .map(|_| [0; 3].map(|_| rng.random_range(0.0..side)))
+                .collect();
+            if case % 5 == 0 {
+                ps[1] = ps[0]; // coincident agents
+            }
+            let s = at(&ps);
+            let r_c = rng.random_range(3.0..25.0);
+            for (rule, k) in [(Neighbours::All, None), (Neighbours::Nearest(2), Some(2))] {
+                let m = frame_metrics(&s, r_c, 5.0, rule);
+                let (min_distance, error, connected) = brute(&s, r_c, 5.0, k);
+                assert_eq!(m.min_distance, min_distance, "case {case}");
+                assert!((m.formation_error - error).abs() < 1e-12, "case {case}");
+                assert_eq!(m.connected, connected, "case {case}");
+            }
+        }
     }
 
     #[test]
