@@ -20,7 +20,14 @@ file (decoded with `mcap-ros2-support`) and the recorded scenario:
   is a published avoidance state's normal through the vehicle;
 - one Log per event, its text the event's text, name its source, level from its kind:
   /foxglove/log carries the run's events (`/events`), /foxglove/vN/log vehicle N's
-  (`/vN/events`).
+  (`/vN/events`);
+- swarm runs (a `[consensus]` section) have no per-vehicle channels but /foxglove/swarm:
+  one SceneUpdate per /swarm/state frame, logged and stamped at its stamp, with one
+  entity `swarm/agents` whose spheres are the agents at their recorded positions,
+  coloured by their state's status and the flags of the latest /swarm/beacon frame at or
+  before theirs, and whose line list holds q -> q + v * 1 s per agent; the world scene
+  has one goal region `goal/swarm` (radius `[swarm] goal_radius`) instead of per-vehicle
+  goals.
 
 Exits non-zero with a message on the first mismatch.
 
@@ -47,6 +54,7 @@ SCHEMAS = [
     (r"/foxglove/v\d+/log", "foxglove.Log"),
     (r"/foxglove/v\d+/path", "foxglove.SceneUpdate"),
     (r"/foxglove/v\d+/avoidance", "foxglove.SceneUpdate"),
+    (r"/foxglove/swarm", "foxglove.SceneUpdate"),
 ]
 # Sim-time periods of the reference path (aviary_foxglove::PATH_MIN_INTERVAL_NS and
 # SCENE_PERIOD_NS).
@@ -56,6 +64,18 @@ PATH_MAX_INTERVAL_NS = 1_000_000_000
 LEVELS = {4: 4, 3: 3}
 MODE_OBSTACLE_AVOIDANCE = 2
 EPS = 1e-9
+# aviary_foxglove: AGENT_MARKER_DIAMETER_M, VELOCITY_LINE_S and the agent colours
+# (RGBA) of agent_color(); msgs: STATUS_COLLIDING, BEACON_AT_GOAL, BEACON_NEAR_OBSTACLE.
+AGENT_MARKER_DIAMETER_M = 1.0
+VELOCITY_LINE_S = 1.0
+AGENT_COLOR = (0.2, 0.5, 1.0, 1.0)
+AGENT_AT_GOAL_COLOR = (0.1, 0.8, 0.25, 1.0)
+AGENT_NEAR_OBSTACLE_COLOR = (1.0, 0.55, 0.0, 1.0)
+AGENT_COLLIDING_COLOR = (0.95, 0.1, 0.1, 1.0)
+STATUS_COLLIDING = 1
+BEACON_AT_GOAL = 1
+BEACON_NEAR_OBSTACLE = 2
+LINE_LIST = 2  # foxglove.LinePrimitive.Type
 
 
 def fail(msg):
@@ -168,6 +188,61 @@ def check_obstacle(i, o, entity):
         fail(f"{where}: unknown obstacle type in the recorded scenario")
 
 
+def agent_color(status, flags):
+    if status & STATUS_COLLIDING:
+        return AGENT_COLLIDING_COLOR
+    if flags & BEACON_NEAR_OBSTACLE:
+        return AGENT_NEAR_OBSTACLE_COLOR
+    if flags & BEACON_AT_GOAL:
+        return AGENT_AT_GOAL_COLOR
+    return AGENT_COLOR
+
+
+def check_swarm(raw_swarm, raw_beacons, swarm_msgs):
+    """/foxglove/swarm against /swarm/state and /swarm/beacon."""
+    where = "/foxglove/swarm"
+    if not raw_swarm:
+        fail("a swarm run with no /swarm/state")
+    if len(swarm_msgs) != len(raw_swarm):
+        fail(f"{where}: {len(swarm_msgs)} messages for {len(raw_swarm)} /swarm/state frames")
+    beacon_frames = sorted(raw_beacons)
+    coloured = 0
+    for (stamp, frame, agents), (t, msg) in zip(raw_swarm, swarm_msgs):
+        at = f"{where} at {t} ns"
+        if t != stamp:
+            fail(f"{at}: logged at {t}, the state frame is stamped {stamp}")
+        if list(msg.deletions) or [e.id for e in msg.entities] != ["swarm/agents"]:
+            fail(f"{at}: entities {[e.id for e in msg.entities]}, {len(msg.deletions)} deletions")
+        e = msg.entities[0]
+        if e.frame_id != "world" or ns(e.timestamp) != stamp:
+            fail(f"{at}: frame {e.frame_id!r}, timestamp {ns(e.timestamp)}")
+        if len(e.spheres) != len(agents):
+            fail(f"{at}: {len(e.spheres)} spheres for {len(agents)} agents")
+        i = bisect.bisect_right(beacon_frames, frame) - 1
+        flags = raw_beacons[beacon_frames[i]] if i >= 0 else []
+        for k, (sphere, (pos, vel, status)) in enumerate(zip(e.spheres, agents)):
+            if not same(vec(sphere.pose.position), pos):
+                fail(f"{at}: agent {k} at {vec(sphere.pose.position)}, recorded at {pos}")
+            if not same(vec(sphere.size), [AGENT_MARKER_DIAMETER_M] * 3):
+                fail(f"{at}: agent {k} of size {vec(sphere.size)}")
+            want = agent_color(status, flags[k] if k < len(flags) else 0)
+            got = (sphere.color.r, sphere.color.g, sphere.color.b, sphere.color.a)
+            if not same(got, want, 1e-12):
+                fail(f"{at}: agent {k} coloured {got}, want {want} (status {status}, "
+                     f"beacon frame {beacon_frames[i] if i >= 0 else None})")
+            coloured += want != AGENT_COLOR
+        if len(e.lines) != 1 or e.lines[0].type != LINE_LIST:
+            fail(f"{at}: {len(e.lines)} lines, want one line list")
+        pts = [vec(p) for p in e.lines[0].points]
+        if len(pts) != 2 * len(agents):
+            fail(f"{at}: {len(pts)} line points for {len(agents)} agents")
+        for k, (pos, vel, _) in enumerate(agents):
+            tip = [pos[j] + vel[j] * VELOCITY_LINE_S for j in range(3)]
+            if not same(pts[2 * k], pos) or not same(pts[2 * k + 1], tip, 1e-9):
+                fail(f"{at}: velocity line {k} {pts[2 * k]} -> {pts[2 * k + 1]}, want {pos} -> {tip}")
+    return coloured
+
+
 def main(path):
     raw_states = defaultdict(list)  # v -> [(stamp, position, attitude)]
     raw_clouds = defaultdict(list)  # v -> [(stamp, sensor_position, attitude, n)]
@@ -184,6 +259,9 @@ def main(path):
     path_msgs = defaultdict(list)  # v -> [(log time, stamp, points)]
     plane_at = []  # (v, stamp, position, normal) of each avoidance plane drawn
     planes = 0
+    raw_swarm = []  # [(stamp, frame, [(position, velocity, status)])]
+    raw_beacons = {}  # frame -> [flags]
+    swarm_msgs = []  # [(log time, SceneUpdate)]
     with open(path, "rb") as f:
         reader = make_reader(
             f, decoder_factories=[Ros2DecoderFactory(), ProtobufDecoderFactory()]
@@ -216,8 +294,12 @@ def main(path):
             ):
                 got = schema and (schema.name, schema.encoding)
                 fail(f"{ch.topic}: schema {got}/{ch.message_encoding}, want {want} protobuf")
-        nveh = len(scenario["vehicles"])
+        is_swarm = "consensus" in scenario
+        # A swarm run's agents have no per-vehicle topics (one /swarm/state slice).
+        nveh = 0 if is_swarm else len(scenario["vehicles"])
         needed = {"/foxglove/scene", "/foxglove/log"}
+        if is_swarm:
+            needed.add("/foxglove/swarm")
         for v in range(nveh):
             needed |= {f"/foxglove/v{v}/{c}" for c in ("tf", "camera_tf", "pose", "cloud", "log")}
             # The path and the plane exist exactly for the vehicles with that raw topic.
@@ -252,7 +334,16 @@ def main(path):
             kind = m.group(2) if m else None
             try:
                 if not topic.startswith("/foxglove/"):
-                    if kind == "state":
+                    if topic == "/swarm/state":
+                        raw_swarm.append((
+                            msg.header.stamp_ns,
+                            msg.header.frame,
+                            [(tuple(a.position), tuple(a.velocity), a.status)
+                             for a in msg.agents],
+                        ))
+                    elif topic == "/swarm/beacon":
+                        raw_beacons[msg.header.frame] = [b.flags for b in msg.beacons]
+                    elif kind == "state":
                         raw_states[v].append((msg.header.stamp_ns, msg.position, msg.attitude))
                     elif kind == "cloud":
                         raw_clouds[v].append(
@@ -307,6 +398,8 @@ def main(path):
                     logs[v].append((ns(msg.timestamp), msg.level, msg.message, msg.name))
                 elif topic == "/foxglove/scene":
                     world_scenes.append((t, msg))
+                elif topic == "/foxglove/swarm":
+                    swarm_msgs.append((t, msg))
                 elif kind == "path":
                     ids = [e.id for e in msg.entities]
                     if ids != [f"v{v}/reference_path"] or list(msg.deletions):
@@ -369,7 +462,10 @@ def main(path):
     # The world scene: obstacles at their true size, goals; republished through the run.
     if not world_scenes:
         fail("no /foxglove/scene message")
-    duration_s = max(s[-1][0] for s in raw_states.values()) * 1e-9
+    last_stamps = [s[-1][0] for s in raw_states.values() if s] + [s[0] for s in raw_swarm[-1:]]
+    if not last_stamps:
+        fail("no states at all")
+    duration_s = max(last_stamps) * 1e-9
     if len(world_scenes) < max(1, int(duration_s) - 1):
         fail(f"/foxglove/scene published {len(world_scenes)} times in {duration_s:.1f} s")
     for t, scene in world_scenes:
@@ -378,6 +474,16 @@ def main(path):
             if f"obstacle/{i}" not in ent:
                 fail(f"/foxglove/scene at {t}: no obstacle/{i}")
             check_obstacle(i, o, ent[f"obstacle/{i}"])
+        if is_swarm:
+            sw = scenario["swarm"]
+            g = ent.get("goal/swarm")
+            if g is None or any(i.startswith("goal/v") for i in ent):
+                fail(f"/foxglove/scene at {t}: goals {[i for i in ent if i.startswith('goal')]}")
+            s = g.spheres[0]
+            d = 2 * sw["goal_radius"]
+            if not same(vec(s.pose.position), sw["goal"]) or not same(vec(s.size), [d] * 3):
+                fail(f"goal/swarm: {vec(s.pose.position)} size {vec(s.size)}")
+            continue
         tol = scenario["success"]["goal_tolerance"]
         for v, veh in enumerate(scenario["vehicles"]):
             g = ent.get(f"goal/v{v}")
@@ -441,12 +547,21 @@ def main(path):
     if unknown:
         fail(f"logs of unknown vehicles {sorted(unknown)}")
 
+    swarm_note = ""
+    if is_swarm:
+        coloured = check_swarm(raw_swarm, raw_beacons, swarm_msgs)
+        agents = sum(len(a) for _, _, a in raw_swarm)
+        swarm_note = (f"{len(swarm_msgs)} swarm frames ({agents} agent markers, {coloured} "
+                      f"flagged), ")
+    elif swarm_msgs:
+        fail("/foxglove/swarm in a run that is not a swarm run")
+
     n_fox = sum(len(x) for x in poses.values()) + sum(len(x) for x in clouds.values())
     n_paths = sum(len(x) for x in path_msgs.values())
     print(
         f"check_foxglove: {path}: {len(fox_topics)} Foxglove channels in log-time order; "
-        f"{n_fox} poses+clouds, {len(all_logs)} logs, {len(world_scenes)} world scenes, "
-        f"{n_paths} paths, {planes} avoidance planes match the raw channels and the "
+        f"{n_fox} poses+clouds, {swarm_note}{len(all_logs)} logs, {len(world_scenes)} world "
+        f"scenes, {n_paths} paths, {planes} avoidance planes match the raw channels and the "
         f"scenario: ok"
     )
 

@@ -44,3 +44,20 @@ pub(crate) fn body_frame(v: u32) -> String {
 pub(crate) fn camera_frame(v: u32) -> String {
     format!("v{v}/camera")
 }
+
+/// The raw channel a message of `kind` (of `vehicle`) is recorded on, as in the MCAP
+/// file: `/v0/state`, `/swarm/state`, `/events` (a run event), …
+pub(crate) fn raw_topic(
+    kind: aviary_interfaces::topics::TopicKind,
+    vehicle: Option<u32>,
+) -> String {
+    use aviary_interfaces::topics::TopicKind;
+    let pattern = match (kind, vehicle) {
+        (TopicKind::Events, None) => "events",
+        _ => kind.spec().pattern,
+    };
+    match vehicle {
+        Some(v) => format!("/{}", pattern.replace("{v}", &v.to_string())),
+        None => format!("/{pattern}"),
+    }
+}

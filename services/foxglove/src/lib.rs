@@ -12,18 +12,39 @@
 //! for ch in fox.channels() { /* add an MCAP channel (or a live channel) */ }
 //! fox.message(TopicKind::State, Some(0), t_ns, state_bytes, &mut |ch, t, data| write(ch, t, data))?;
 //! fox.cloud(0, t_ns, &header, &points, &mut |ch, t, data| write(ch, t, data))?;
+//! // Swarm runs: the joined `swarm/state` and `swarm/beacon` slices (CDR body).
+//! fox.message(TopicKind::SwarmState, None, t_ns, slice_bytes, &mut |ch, t, data| write(ch, t, data))?;
 //! ```
 
 mod channels;
 mod convert;
 mod path;
 mod scene;
+mod swarm;
 
 pub use channels::{FoxgloveChannel, FRAME_WORLD};
 pub use path::{PathDecimator, PATH_MAX_POINTS, PATH_MIN_SPACING_M};
 pub use scene::{
-    avoidance_plane, obstacle_entity, AVOIDANCE_PLANE_SIDE_M, AVOIDANCE_PLANE_THICKNESS_M,
+    agent_color, avoidance_plane, obstacle_entity, AGENT_AT_GOAL_COLOR, AGENT_COLLIDING_COLOR,
+    AGENT_COLOR, AGENT_MARKER_DIAMETER_M, AGENT_NEAR_OBSTACLE_COLOR, AVOIDANCE_PLANE_SIDE_M,
+    AVOIDANCE_PLANE_THICKNESS_M, SWARM_AGENTS_ID, SWARM_GOAL_ID, VELOCITY_LINE_S,
 };
+
+/// Why a raw message was not converted: the raw channel it came on (as recorded, e.g.
+/// `/swarm/state`) and what was wrong with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Rejection {
+    pub channel: String,
+    pub reason: String,
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.channel, self.reason)
+    }
+}
+
+impl std::error::Error for Rejection {}
 
 use aviary_interfaces::msgs::{
     AvoidanceState, Clock, CloudHeader, Event, Point, State, TrajectoryReference,
@@ -102,12 +123,15 @@ pub struct FoxgloveConverter {
     scene_channel: usize,
     log_channel: usize,
     vehicles: Vec<VehicleOut>,
+    /// `/foxglove/swarm` (`None`: not a swarm run).
+    swarm: Option<swarm::SwarmOut>,
     world_scene: SceneUpdate,
     /// Sim time at which the world scene is due next (`None`: at the first clock).
     scene_due_ns: Option<u64>,
     log: Log,
     buf: Vec<u8>,
     rejected: u64,
+    last_rejection: Option<Rejection>,
 }
 
 impl FoxgloveConverter {
@@ -119,12 +143,22 @@ impl FoxgloveConverter {
             channels::channel::<Log>("/foxglove/log"),
         ];
         // Swarm agents have no per-vehicle topics (their states are one `swarm/state`
-        // slice): no per-vehicle channels either.
+        // slice): no per-vehicle channels either, one swarm scene instead.
         let per_vehicle = if scenario.is_swarm() {
             0
         } else {
             scenario.vehicles.len()
         };
+        let swarm = scenario.is_swarm().then(|| {
+            channels.push(channels::channel::<SceneUpdate>("/foxglove/swarm"));
+            let r = &scenario.rates;
+            let per = if r.planning_hz > 0.0 && r.state_hz.is_finite() {
+                (r.state_hz / r.planning_hz).ceil().clamp(1.0, 1024.0) as usize
+            } else {
+                1
+            };
+            swarm::SwarmOut::new(channels.len() - 1, per)
+        });
         let vehicles = (0..per_vehicle)
             .map(|v| {
                 let setup = scenario.vehicle_setup(v);
@@ -199,11 +233,13 @@ impl FoxgloveConverter {
             scene_channel: 0,
             log_channel: 1,
             vehicles,
+            swarm,
             world_scene: scene::world_scene(scenario),
             scene_due_ns: None,
             log: Log::default(),
             buf: Vec::with_capacity(1 << 12),
             rejected: 0,
+            last_rejection: None,
         }
     }
 
@@ -212,16 +248,26 @@ impl FoxgloveConverter {
         &self.channels
     }
 
-    /// Raw messages that could not be converted (wrong length, unknown vehicle).
+    /// Raw messages that could not be converted (wrong length, unknown vehicle, a
+    /// malformed swarm slice).
     pub fn rejected(&self) -> u64 {
         self.rejected
     }
 
-    /// One fixed-size raw message as it came on `kind` (for vehicle `vehicle`), struct
-    /// bytes without the CDR header. Kinds with no Foxglove view are ignored; a payload
-    /// of the wrong length or for an unknown vehicle is counted in
-    /// [`rejected`](Self::rejected) and skipped. Calls `out(channel, log_time_ns, bytes)`
-    /// for every Foxglove message it produces.
+    /// Why the latest rejected message was rejected, naming its raw channel.
+    pub fn last_rejection(&self) -> Option<&Rejection> {
+        self.last_rejection.as_ref()
+    }
+
+    /// One raw message as it came on `kind` (for vehicle `vehicle`), bytes without the
+    /// CDR header: a fixed-size message's struct bytes, or a whole (joined) swarm
+    /// slice — `SwarmHeader`, `u32` count, padding, elements — for `SwarmState` and
+    /// `Beacon`. Kinds with no Foxglove view are ignored; a payload of the wrong length,
+    /// for an unknown vehicle, or a malformed or partial swarm slice is counted in
+    /// [`rejected`](Self::rejected), described by
+    /// [`last_rejection`](Self::last_rejection) and skipped: no panic, no error (the
+    /// only errors returned are `out`'s). Calls `out(channel, log_time_ns, bytes)` for
+    /// every Foxglove message it produces.
     pub fn message<E>(
         &mut self,
         kind: TopicKind,
@@ -233,11 +279,11 @@ impl FoxgloveConverter {
         match kind {
             TopicKind::Clock => match from_bytes::<Clock>(payload) {
                 Some(c) => self.on_clock(&c, log_time_ns, out),
-                None => self.reject(),
+                None => self.reject_fixed::<Clock, E>(kind, None, payload),
             },
             TopicKind::State => match (from_bytes::<State>(payload), self.vehicle(vehicle)) {
                 (Some(s), Some(v)) => self.on_state(v, &s, log_time_ns, out),
-                _ => self.reject(),
+                _ => self.reject_fixed::<State, E>(kind, vehicle, payload),
             },
             TopicKind::Reference => {
                 match (
@@ -245,24 +291,51 @@ impl FoxgloveConverter {
                     self.vehicle(vehicle),
                 ) {
                     (Some(r), Some(v)) => self.on_reference(v, &r, log_time_ns, out),
-                    _ => self.reject(),
+                    _ => self.reject_fixed::<TrajectoryReference, E>(kind, vehicle, payload),
                 }
             }
             TopicKind::Avoidance => {
                 match (from_bytes::<AvoidanceState>(payload), self.vehicle(vehicle)) {
                     (Some(a), Some(v)) => self.on_avoidance(v, &a, log_time_ns, out),
-                    _ => self.reject(),
+                    _ => self.reject_fixed::<AvoidanceState, E>(kind, vehicle, payload),
                 }
             }
             TopicKind::Events => match (from_bytes::<Event>(payload), vehicle) {
                 (Some(e), None) => self.on_event(None, &e, log_time_ns, out),
                 (Some(e), Some(_)) => match self.vehicle(vehicle) {
                     Some(v) => self.on_event(Some(v), &e, log_time_ns, out),
-                    None => self.reject(),
+                    None => self.reject_fixed::<Event, E>(kind, vehicle, payload),
                 },
-                (None, _) => self.reject(),
+                (None, _) => self.reject_fixed::<Event, E>(kind, vehicle, payload),
             },
+            TopicKind::SwarmState | TopicKind::Beacon => {
+                let Some(sw) = &mut self.swarm else {
+                    return Ok(());
+                };
+                let pushed = if kind == TopicKind::SwarmState {
+                    sw.push_state(log_time_ns, payload)
+                } else {
+                    sw.push_beacons(payload)
+                };
+                match pushed {
+                    Ok(()) => sw.flush(false, &mut self.buf, out),
+                    Err(r) => self.reject(r),
+                }
+            }
             _ => Ok(()),
+        }
+    }
+
+    /// Publishes what still waits for a later message: the swarm frames whose beacons
+    /// have not come (at the end of a run whose planning is slower than its states, or
+    /// whose consensus stopped). Optional; call it once the last message is converted.
+    pub fn finish<E>(
+        &mut self,
+        out: &mut impl FnMut(usize, u64, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        match &mut self.swarm {
+            Some(sw) => sw.flush(true, &mut self.buf, out),
+            None => Ok(()),
         }
     }
 
@@ -277,7 +350,10 @@ impl FoxgloveConverter {
         out: &mut impl FnMut(usize, u64, &[u8]) -> Result<(), E>,
     ) -> Result<(), E> {
         let Some(v) = self.vehicle(Some(vehicle)) else {
-            return self.reject();
+            return self.reject(Rejection {
+                channel: channels::raw_topic(TopicKind::Cloud, Some(vehicle)),
+                reason: format!("no vehicle {vehicle} in this run"),
+            });
         };
         let ts = convert::timestamp(header.header.stamp_ns);
         let veh = &mut self.vehicles[v];
@@ -305,9 +381,32 @@ impl FoxgloveConverter {
             .filter(|v| *v < self.vehicles.len())
     }
 
-    fn reject<E>(&mut self) -> Result<(), E> {
+    fn reject<E>(&mut self, r: Rejection) -> Result<(), E> {
         self.rejected += 1;
+        self.last_rejection = Some(r);
         Ok(())
+    }
+
+    /// Rejects a fixed-size message of type `T` that had the wrong length or no known
+    /// vehicle.
+    fn reject_fixed<T, E>(
+        &mut self,
+        kind: TopicKind,
+        vehicle: Option<u32>,
+        payload: &[u8],
+    ) -> Result<(), E> {
+        let reason = if payload.len() != size_of::<T>() {
+            format!("{} bytes, want {}", payload.len(), size_of::<T>())
+        } else {
+            match vehicle {
+                Some(v) => format!("no vehicle {v} in this run"),
+                None => "no vehicle index".to_string(),
+            }
+        };
+        self.reject(Rejection {
+            channel: channels::raw_topic(kind, vehicle),
+            reason,
+        })
     }
 
     fn on_clock<E>(
@@ -499,7 +598,7 @@ impl FoxgloveConverter {
 }
 
 /// Encodes `msg` into `buf` and hands it to `out` on channel `ch`.
-fn emit<M: Encode, E>(
+pub(crate) fn emit<M: Encode, E>(
     buf: &mut Vec<u8>,
     ch: usize,
     log_time_ns: u64,

@@ -1,8 +1,9 @@
 //! Scene entities: the world's obstacles at their true size, the goals, a vehicle's
-//! reference path and the ch4 law's plane of avoidance.
+//! reference path, the ch4 law's plane of avoidance and a swarm's agents.
 
 use aviary_interfaces::geometry::rotation_from_rpy_deg;
 use aviary_interfaces::math::{Quat, Vec3};
+use aviary_interfaces::msgs::{AgentState, BEACON_AT_GOAL, BEACON_NEAR_OBSTACLE, STATUS_COLLIDING};
 use aviary_interfaces::scenario::{ObstacleConfig, Scenario};
 use foxglove::messages::{
     line_primitive, Color, CubePrimitive, CylinderPrimitive, LinePrimitive, Point3, Pose,
@@ -41,6 +42,53 @@ const PLANE_COLOR: Color = Color {
     g: 0.55,
     b: 0.0,
     a: 0.35,
+};
+const WHITE: Color = Color {
+    r: 1.0,
+    g: 1.0,
+    b: 1.0,
+    a: 1.0,
+};
+
+/// Diameter of an agent's sphere on `/foxglove/swarm` [m]: a marker visible at the
+/// scale of a flock (agents some metres apart), not the model's collision radius.
+pub const AGENT_MARKER_DIAMETER_M: f64 = 1.0;
+/// An agent's velocity line spans this much flight: from `q` to `q + v · T` [s].
+pub const VELOCITY_LINE_S: f64 = 1.0;
+
+/// An agent with none of the flags below.
+pub const AGENT_COLOR: Color = Color {
+    r: 0.2,
+    g: 0.5,
+    b: 1.0,
+    a: 1.0,
+};
+/// Its beacon says `BEACON_AT_GOAL`.
+pub const AGENT_AT_GOAL_COLOR: Color = Color {
+    r: 0.1,
+    g: 0.8,
+    b: 0.25,
+    a: 1.0,
+};
+/// Its beacon says `BEACON_NEAR_OBSTACLE`.
+pub const AGENT_NEAR_OBSTACLE_COLOR: Color = Color {
+    r: 1.0,
+    g: 0.55,
+    b: 0.0,
+    a: 1.0,
+};
+/// Its state says `STATUS_COLLIDING`.
+pub const AGENT_COLLIDING_COLOR: Color = Color {
+    r: 0.95,
+    g: 0.1,
+    b: 0.1,
+    a: 1.0,
+};
+const VELOCITY_COLOR: Color = Color {
+    r: 0.85,
+    g: 0.85,
+    b: 0.85,
+    a: 1.0,
 };
 
 fn quat_pose(center: [f64; 3], q: Quat) -> Pose {
@@ -149,6 +197,14 @@ pub fn world_scene(s: &Scenario) -> SceneUpdate {
         .enumerate()
         .map(|(i, o)| obstacle_entity(i, o))
         .collect();
+    if let (Some(swarm), true) = (&s.swarm, s.is_swarm()) {
+        // One goal region for the whole swarm, not one per agent.
+        entities.push(swarm_goal_entity(swarm.goal, swarm.goal_radius));
+        return SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        };
+    }
     let d = 2.0 * s.success.goal_tolerance;
     for (v, veh) in s.vehicles.iter().enumerate() {
         let mut e = entity(format!("goal/v{v}"));
@@ -162,12 +218,7 @@ pub fn world_scene(s: &Scenario) -> SceneUpdate {
             billboard: true,
             font_size: 14.0,
             scale_invariant: true,
-            color: Some(Color {
-                r: 1.0,
-                g: 1.0,
-                b: 1.0,
-                a: 1.0,
-            }),
+            color: Some(WHITE),
             text: format!("goal of v{v} ({})", veh.name),
         });
         entities.push(e);
@@ -175,6 +226,109 @@ pub fn world_scene(s: &Scenario) -> SceneUpdate {
     SceneUpdate {
         deletions: Vec::new(),
         entities,
+    }
+}
+
+/// The goal region `G` of a swarm run: a translucent sphere of radius `R_G`
+/// (`[swarm] goal_radius`) at `q_G` (`[swarm] goal`), labelled.
+fn swarm_goal_entity(center: [f64; 3], radius: f64) -> SceneEntity {
+    let mut e = entity(SWARM_GOAL_ID.to_string());
+    let d = 2.0 * radius;
+    e.spheres.push(SpherePrimitive {
+        pose: Some(quat_pose(center, Quat::identity())),
+        size: Some(Vector3 { x: d, y: d, z: d }),
+        color: Some(GOAL_COLOR),
+    });
+    e.texts.push(TextPrimitive {
+        pose: Some(quat_pose(center, Quat::identity())),
+        billboard: true,
+        font_size: 14.0,
+        scale_invariant: true,
+        color: Some(WHITE),
+        text: format!("goal region G (R_G = {radius} m)"),
+    });
+    e
+}
+
+/// Entity id of a swarm run's goal region on `/foxglove/scene`.
+pub const SWARM_GOAL_ID: &str = "goal/swarm";
+/// Entity id of the agents on `/foxglove/swarm`.
+pub const SWARM_AGENTS_ID: &str = "swarm/agents";
+
+/// The colour of an agent's sphere: colliding (its state's `status`) over near an
+/// obstacle over at the goal (its beacon's `flags`) over none.
+pub fn agent_color(status: u32, beacon_flags: u32) -> Color {
+    if status & STATUS_COLLIDING != 0 {
+        AGENT_COLLIDING_COLOR
+    } else if beacon_flags & BEACON_NEAR_OBSTACLE != 0 {
+        AGENT_NEAR_OBSTACLE_COLOR
+    } else if beacon_flags & BEACON_AT_GOAL != 0 {
+        AGENT_AT_GOAL_COLOR
+    } else {
+        AGENT_COLOR
+    }
+}
+
+/// The swarm update: one entity [`SWARM_AGENTS_ID`] whose spheres are the agents and
+/// whose one line list holds their velocity lines; filled by [`set_swarm`].
+pub(crate) fn swarm_update() -> SceneUpdate {
+    let mut e = entity(SWARM_AGENTS_ID.to_string());
+    e.lines.push(LinePrimitive {
+        r#type: line_primitive::Type::LineList as i32,
+        pose: Some(quat_pose([0.0; 3], Quat::identity())),
+        thickness: 2.0,
+        scale_invariant: true,
+        points: Vec::new(),
+        color: Some(VELOCITY_COLOR),
+        colors: Vec::new(),
+        indices: Vec::new(),
+    });
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![e],
+    }
+}
+
+/// Fills a [`swarm_update`] with `agents`: sphere `i` at agent `i`'s position, of
+/// diameter [`AGENT_MARKER_DIAMETER_M`], coloured by [`agent_color`] of its status and
+/// `flags(i)`; line segment `i` from its position to position + velocity ·
+/// [`VELOCITY_LINE_S`]. Reuses the message's vectors (no allocation once warm).
+pub(crate) fn set_swarm(
+    m: &mut SceneUpdate,
+    ts: Timestamp,
+    agents: &[AgentState],
+    flags: impl Fn(usize) -> u32,
+) {
+    let d = AGENT_MARKER_DIAMETER_M;
+    let marker = SpherePrimitive {
+        pose: Some(quat_pose([0.0; 3], Quat::identity())),
+        size: Some(Vector3 { x: d, y: d, z: d }),
+        color: Some(AGENT_COLOR),
+    };
+    for e in &mut m.entities {
+        e.timestamp = Some(ts);
+        e.spheres.resize(agents.len(), marker);
+        for (i, (s, a)) in e.spheres.iter_mut().zip(agents).enumerate() {
+            if let Some(p) = &mut s.pose {
+                p.position = Some(vector3(a.position));
+            }
+            s.color = Some(agent_color(a.status, flags(i)));
+        }
+        for l in &mut e.lines {
+            l.points.clear();
+            l.points.reserve(2 * agents.len());
+            for a in agents {
+                let [x, y, z] = a.position;
+                let [vx, vy, vz] = a.velocity;
+                let t = VELOCITY_LINE_S;
+                l.points.push(Point3 { x, y, z });
+                l.points.push(Point3 {
+                    x: x + vx * t,
+                    y: y + vy * t,
+                    z: z + vz * t,
+                });
+            }
+        }
     }
 }
 

@@ -86,6 +86,7 @@ enum Incoming<'a> {
     },
     /// A swarm slice (its parts joined), CDR-encoded as recorded.
     Swarm {
+        kind: TopicKind,
         stamp_ns: u64,
         seq: u64,
         origin: u128,
@@ -153,6 +154,7 @@ impl Source for CloudSource {
 /// them.
 struct SwarmSource<E: SliceData> {
     sub: SliceSubscriber<E, SwarmHeader>,
+    kind: TopicKind,
     join: std::cell::RefCell<SwarmJoin<E>>,
     buf: std::cell::RefCell<Vec<u8>>,
     joined: std::cell::Cell<u64>,
@@ -176,6 +178,7 @@ where
                     let mut buf = self.buf.borrow_mut();
                     encode_slice_cdr(&whole, &all, &mut buf);
                     f(Incoming::Swarm {
+                        kind: self.kind,
                         stamp_ns: whole.header.stamp_ns,
                         seq: whole.header.seq,
                         origin: 0,
@@ -206,6 +209,7 @@ where
     }
     Ok(Box::new(SwarmSource::<E> {
         sub: bus.slice_subscriber(&topic.typed::<Slice<E, SwarmHeader>>())?,
+        kind: topic.kind,
         join: std::cell::RefCell::new(SwarmJoin::new(agents, 1024)),
         buf: std::cell::RefCell::new(Vec::new()),
         joined: std::cell::Cell::new(0),
@@ -376,12 +380,16 @@ fn run() -> Result<()> {
                         converter.message(kind, vehicle, stamp_ns, bytes, &mut fox_out)?;
                     }
                     Incoming::Swarm {
+                        kind,
                         stamp_ns,
                         seq,
                         origin,
                         cdr,
                     } => {
                         drops.observe(t.index, origin, seq);
+                        // `swarm/state` and `swarm/beacon` make `/foxglove/swarm`.
+                        let body = cdr.get(CDR_HEADER.len()..).unwrap_or_default();
+                        converter.message(kind, None, stamp_ns, body, &mut fox_out)?;
                         if t.channel.has_sinks() {
                             t.channel.log_with_meta(
                                 cdr,
