@@ -2,7 +2,8 @@
 //! processes, the swarm topics and the recording, read back.
 //!
 //! - the n = 4 case with its obstacle meets its stated criteria (exit 0), and the
-//!   recording shows why: clearance ≥ d_s, inter-agent distance ≥ d_s;
+//!   recording shows why: clearance ≥ d_s, inter-agent distance ≥ d_s; `aviary
+//!   report` draws its chapter-8 figures (`report::check_swarm_report`);
 //! - on an obstacle-free, fixed-topology run the Lyapunov function of eq.
 //!   `equ:ch8:lyap`, computed from the recorded states and law records, does not rise
 //!   (up to the steps where the law's documented Θ_f-derivative clamps act);
@@ -18,6 +19,7 @@ use aviary_consensus::lyapunov;
 use aviary_interfaces::msgs::{AgentState, FlockingState};
 use aviary_interfaces::scenario::Scenario;
 
+use crate::report::check_swarm_report;
 use crate::support::leftovers::role_process_state;
 use crate::support::{
     assert_nothing_left, aviary, shipped_scenario, spawned_pids, Recording, Running, Scratch,
@@ -78,6 +80,8 @@ fn four_agents_flock_around_the_obstacle_into_the_goal_region() {
     assert!(records
         .iter()
         .any(|(_, r)| r.iter().any(|f| f.f_obstacle.iter().any(|x| *x != 0.0))));
+    // `aviary report` of this recording draws the chapter-8 figures.
+    check_swarm_report(&scratch, &scratch.dir.join("run.mcap"), states.len(), 4);
 }
 
 #[test]

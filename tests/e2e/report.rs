@@ -1,7 +1,9 @@
 //! `aviary report`: figures drawn from a recording alone. The SVGs parse, each series
 //! has one point per recorded message, threshold lines sit where their values say, the
 //! PNGs have the asked size and are not blank, the index page loads every figure in
-//! headless Chromium, and a bad recording exits 2 with a clear message.
+//! headless Chromium, and a bad recording exits 2 with a clear message. A swarm
+//! recording gets the four chapter-8 figures instead of the per-vehicle ones
+//! ([`check_swarm_report`], run on the ch8 n = 4 recording of `flocking.rs`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,10 +13,15 @@ use aviary_interfaces::msgs::{event_kind, Event, Perception, State, TrajectoryRe
 
 use crate::support::{aviary, repo_root, run, shipped_scenario, Recording, Scratch};
 
+pub use swarm::check_swarm_report;
+
 const SIZE: (u32, u32) = (1000, 700);
 
 /// The figures a single-vehicle ch5 run has, in page order.
 const SINGLE: [&str; 5] = ["paths", "distance", "speed", "modes", "tracking"];
+
+/// The figures a swarm run (thesis ch8) has, in page order.
+pub const SWARM: [&str; 4] = ["swarm_paths", "separation", "formation", "goal_region"];
 
 /// `aviary report REC --out DIR --size 1000x700`, which must succeed.
 fn report(scratch: &Scratch, rec: &Path, out: &Path) {
@@ -469,4 +476,93 @@ fn write_foreign_mcap(path: &Path) {
         .expect("message");
     }
     w.finish().expect("finish");
+}
+
+/// The report of a swarm recording. Its test lives with the run that makes the
+/// recording (`flocking::four_agents_flock_around_the_obstacle_into_the_goal_region`,
+/// thesis ch8 n = 4), so no second swarm run is needed.
+mod swarm {
+    use std::path::Path;
+
+    use super::{check_png, read_svg, report, SINGLE, SWARM};
+    use crate::support::Scratch;
+
+    /// `aviary report` on the swarm recording `rec` of `frames` `swarm/state` frames
+    /// and `agents` agents (at most 7, so each has its own goal-distance line; fewer
+    /// frames than the paths figure keeps, so each path has one point per frame): the
+    /// four swarm figures and no per-vehicle one, index.html shows them in order with
+    /// the run's verdict, every series has one point per frame, and the threshold lines
+    /// sit in the order of their values.
+    pub fn check_swarm_report(scratch: &Scratch, rec: &Path, frames: usize, agents: usize) {
+        let out = scratch.dir.join("report");
+        report(scratch, rec, &out);
+        for name in SWARM {
+            check_png(&out.join(format!("{name}.png")));
+            assert!(out.join(format!("{name}.svg")).is_file(), "{name}.svg");
+        }
+        for name in SINGLE.iter().chain(&["fleet"]) {
+            assert!(
+                !out.join(format!("{name}.svg")).exists(),
+                "a swarm run has no per-vehicle `{name}` figure"
+            );
+        }
+
+        let index = std::fs::read_to_string(out.join("index.html")).expect("index.html");
+        let mut at = 0;
+        for name in SWARM {
+            let pos = index
+                .find(&format!(
+                    "<figure id=\"fig-{name}\"><img class=\"figure\" src=\"{name}.svg\""
+                ))
+                .unwrap_or_else(|| panic!("index.html does not show {name}.svg"));
+            assert!(pos > at, "index.html: {name} out of order");
+            at = pos;
+        }
+        assert!(
+            index.contains("id=\"verdict\">PASS"),
+            "the n = 4 run passes its criteria, the swarm ones too"
+        );
+        assert!(
+            index.contains("<table id=\"swarm\">"),
+            "the swarm outcome table"
+        );
+
+        let paths = read_svg(&out.join("swarm_paths.svg"));
+        for view in ["3d", "xy", "xz", "yz"] {
+            for i in 0..agents {
+                assert_eq!(
+                    paths.line_points(&format!("{view}/a{i}/path")),
+                    frames,
+                    "{view}: agent {i}'s path, one point per swarm/state frame"
+                );
+            }
+            assert_eq!(paths.count(&format!("{view}/start"), "circle"), agents);
+            assert!(
+                paths.line_points(&format!("{view}/goal")) > 50,
+                "{view}: G's outline"
+            );
+            assert_eq!(
+                paths.count(&format!("{view}/obstacle/0"), "polygon"),
+                1,
+                "{view}: the sphere"
+            );
+        }
+
+        let separation = read_svg(&out.join("separation.svg"));
+        assert_eq!(separation.line_points("swarm/min_distance"), frames);
+        // Pixel y grows downwards: d_s (1 m) below d_ij (5 m).
+        assert!(separation.hline_y("swarm/d_s") > separation.hline_y("swarm/d_ij"));
+
+        let formation = read_svg(&out.join("formation.svg"));
+        // r_c = 20 m: some pair is always in range (agents start in a 20 m box).
+        assert_eq!(formation.line_points("swarm/formation_max"), frames);
+        assert_eq!(formation.line_points("swarm/formation_mean"), frames);
+        formation.hline_y("swarm/formation_tolerance");
+
+        let goal = read_svg(&out.join("goal_region.svg"));
+        for i in 0..agents {
+            assert_eq!(goal.line_points(&format!("a{i}/goal_distance")), frames);
+        }
+        goal.hline_y("swarm/goal_boundary");
+    }
 }

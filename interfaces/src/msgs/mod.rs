@@ -9,6 +9,7 @@ mod beacon;
 mod clock;
 mod cloud;
 mod command;
+mod consensus_stats;
 mod event;
 mod flocking_state;
 mod header;
@@ -29,6 +30,7 @@ pub use beacon::{Beacon, BEACON_AT_GOAL, BEACON_NEAR_OBSTACLE};
 pub use clock::{Clock, CLOCK_FINAL};
 pub use cloud::{CloudHeader, Point};
 pub use command::AttitudeThrust;
+pub use consensus_stats::ConsensusStats;
 pub use event::{event_kind, Event, EVENT_SOURCE_LEN, EVENT_TEXT_LEN};
 pub use flocking_state::FlockingState;
 pub use header::{frame_id, Header, Stamped, RUN_LEVEL};
@@ -68,5 +70,6 @@ pub fn all_schemas() -> Vec<&'static MessageSchema> {
         Beacon::schema(),
         AccelerationCommand::schema(),
         FlockingState::schema(),
+        ConsensusStats::schema(),
     ]
 }

@@ -17,8 +17,8 @@ pub use table::{
 
 use crate::msgs::{
     AccelerationCommand, Ack, AgentState, AttitudeThrust, AvoidanceState, Beacon, Clock,
-    CloudHeader, Event, FlockingState, Obstacles, Perception, PlanarSteering, Point, RunStats,
-    State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
+    CloudHeader, ConsensusStats, Event, FlockingState, Obstacles, Perception, PlanarSteering,
+    Point, RunStats, State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
 };
 use crate::scenario::Scenario;
 
@@ -534,6 +534,11 @@ impl Topics {
     /// `(a, α)` of every `nonholonomic_accel` agent (`swarm/acceleration`).
     pub fn accelerations(&self) -> Topic<Slice<AccelerationCommand, SwarmHeader>> {
         self.of_kind(TopicKind::Acceleration, None)
+    }
+
+    /// Each consensus process's cumulative timing (`swarm/consensus_stats`).
+    pub fn consensus_stats(&self) -> Topic<ConsensusStats> {
+        self.of_kind(TopicKind::ConsensusStats, None)
     }
 
     /// The flocking law's internals (`swarm/flocking`).

@@ -10,8 +10,8 @@
 
 use crate::msgs::{
     AccelerationCommand, Ack, AgentState, AttitudeThrust, AvoidanceState, Beacon, Clock,
-    CloudHeader, Event, FlockingState, Obstacles, Perception, PlanarSteering, Point, RunStats,
-    State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
+    CloudHeader, ConsensusStats, Event, FlockingState, Obstacles, Perception, PlanarSteering,
+    Point, RunStats, State, SteeringCommand, SwarmHeader, TrajectoryReference, VelocityCommand,
 };
 use crate::roles::Role;
 use crate::schema::{fnv1a64, MessageSchema, Schema};
@@ -50,6 +50,8 @@ pub enum TopicKind {
     Acceleration,
     /// The ch8 flocking law's internals per agent and step (`swarm/flocking`).
     Flocking,
+    /// Each consensus process's cumulative timing (`swarm/consensus_stats`).
+    ConsensusStats,
 }
 
 /// Whose topic it is: per run, per vehicle or per custom process.
@@ -462,6 +464,20 @@ pub const TABLE: &[TopicSpec] = &[
         summary: "the ch8 law per agent and step: U_i, f̃, f_α, f_G, f_O, ‖ξ‖, Θ_f and rates",
     },
     TopicSpec {
+        kind: TopicKind::ConsensusStats,
+        pattern: "swarm/consensus_stats",
+        scope: Scope::Swarm,
+        schema: ConsensusStats::schema,
+        slice: None,
+        publisher: Publisher::Group(Role::Consensus),
+        cadence: Cadence::Planning,
+        grant: Grant::No,
+        applies: Applies::Swarm,
+        recorded: true,
+        lockstep_output: false,
+        summary: "each consensus process's cumulative time: beacons, fan-out, law, publish",
+    },
+    TopicSpec {
         kind: TopicKind::Acceleration,
         pattern: "swarm/acceleration",
         scope: Scope::Swarm,
@@ -606,6 +622,10 @@ macro_rules! with_message_type {
             }
             K::Stats => {
                 type $T = $crate::msgs::RunStats;
+                $body
+            }
+            K::ConsensusStats => {
+                type $T = $crate::msgs::ConsensusStats;
                 $body
             }
             K::RecorderAck | K::ProcessAck => {

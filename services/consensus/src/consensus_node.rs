@@ -128,9 +128,21 @@ impl ConsensusNode {
         header: &SwarmHeader,
         part: &[Beacon],
     ) -> Result<Option<StepOutput>, NodeError> {
+        self.on_beacons_timed(header, part, &mut None)
+    }
+
+    /// [`ConsensusNode::on_beacons`], noting in `joined_at` when the step's last part
+    /// was joined (before the agents step), for the process's timing.
+    pub fn on_beacons_timed(
+        &mut self,
+        header: &SwarmHeader,
+        part: &[Beacon],
+        joined_at: &mut Option<std::time::Instant>,
+    ) -> Result<Option<StepOutput>, NodeError> {
         let Some((_, all)) = self.join.push(header, part)? else {
             return Ok(None);
         };
+        *joined_at = Some(std::time::Instant::now());
         let frame = header.header.frame;
         let Some((wframe, stamp_ns, own)) = self.waiting.take() else {
             return Ok(None);

@@ -4,13 +4,13 @@
 //! `swarm/beacon` in → its parts of `swarm/flocking` and `swarm/acceleration` out.
 //! Blocks on events (WaitSet); exits on the final clock or SIGINT/SIGTERM.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use aviary_consensus::consensus_node::ConsensusNode;
 use aviary_consensus::laws::{self, flocking_setup};
 use aviary_interfaces::bus::{exit_on_error, waitset, ProcessContext, WaitOutcome, Waiter};
-use aviary_interfaces::msgs::{Header, SwarmHeader, RUN_LEVEL};
+use aviary_interfaces::msgs::{ConsensusStats, Header, SwarmHeader, RUN_LEVEL};
 use aviary_interfaces::roles::Role;
 
 fn main() {
@@ -45,6 +45,7 @@ fn run() -> Result<()> {
     let mut beacons_out = ctx.bus.slice_publisher(&t.beacons())?;
     let mut records_out = ctx.bus.slice_publisher(&t.flocking())?;
     let mut commands_out = ctx.bus.slice_publisher(&t.accelerations())?;
+    let mut stats_out = ctx.bus.publisher(&t.consensus_stats())?;
 
     let ws = waitset()?;
     let waiter = Waiter::new(
@@ -55,6 +56,15 @@ fn run() -> Result<()> {
     let part = |frame: u64, stamp: u64| {
         SwarmHeader::part(Header::new(RUN_LEVEL, frame, stamp, 0), first, count, n)
     };
+    let mut stats = ConsensusStats {
+        group: g as u32,
+        first,
+        count,
+        ..ConsensusStats::default()
+    };
+    // When this process's beacons of the waiting step went out.
+    let mut beacons_sent: Option<Instant> = None;
+    let ns = |t: Instant| t.elapsed().as_nanos() as u64;
     loop {
         if waiter.wait(Duration::from_secs(3600))? == WaitOutcome::Terminate {
             return Ok(());
@@ -64,12 +74,15 @@ fn run() -> Result<()> {
         loop {
             let mut res = Ok(None);
             let mut stamp = (0, 0);
+            let t0 = Instant::now();
             let got = states.receive_with(|h, s| {
                 stamp = (h.header.frame, h.header.stamp_ns);
                 res = node.on_states(h, s);
             })?;
             if let Some(b) = res? {
                 beacons_out.send(part(stamp.0, stamp.1), &b)?;
+                stats.beacons_ns += ns(t0);
+                beacons_sent = Some(Instant::now());
             }
             if !got {
                 break;
@@ -77,10 +90,22 @@ fn run() -> Result<()> {
         }
         loop {
             let mut res = Ok(None);
-            let got = beacons_in.receive_with(|h, b| res = node.on_beacons(h, b))?;
+            let mut joined_at = None;
+            let got = beacons_in.receive_with(|h, b| {
+                res = node.on_beacons_timed(h, b, &mut joined_at);
+            })?;
             if let Some(out) = res? {
+                if let (Some(sent), Some(joined)) = (beacons_sent.take(), joined_at) {
+                    stats.fanout_ns += joined.duration_since(sent).as_nanos() as u64;
+                    stats.law_ns += ns(joined);
+                }
+                let t0 = Instant::now();
                 records_out.send(part(out.frame, out.stamp_ns), &out.records)?;
                 commands_out.send(part(out.frame, out.stamp_ns), &out.commands)?;
+                stats.publish_ns += ns(t0);
+                stats.steps += 1;
+                stats.header = Header::new(RUN_LEVEL, out.frame, out.stamp_ns, 0);
+                stats_out.publish(stats)?;
             }
             if !got {
                 break;

@@ -321,6 +321,18 @@ fn open_any(
     })
 }
 
+/// CPU time (user + system) this process has used so far [s] (`getrusage`; 0 if it
+/// fails).
+fn process_cpu_s() -> f64 {
+    // SAFETY: `getrusage` writes only into the zero-initialised `rusage` it is given.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } != 0 {
+        return 0.0;
+    }
+    let s = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    s(usage.ru_utime) + s(usage.ru_stime)
+}
+
 fn main() {
     exit_on_error("aviary-recorder", run());
 }
@@ -413,6 +425,12 @@ fn run() -> Result<()> {
         fox,
     };
     let mut last_flush = Instant::now();
+    // Time blocked in the wait, and the clock frames drained: the rest of the loop's
+    // wall time is the recorder's busy time (draining, encoding, compressing,
+    // writing), reported in the `aviary.recorder` metadata record.
+    let loop_start = Instant::now();
+    let mut waited = Duration::ZERO;
+    let mut clock_frames = 0u64;
     let idle_timeout = Duration::from_secs_f64(ctx.scenario.lockstep.timeout_s.max(1.0) * 6.0);
     let mut finished = false;
     let result: Result<()> = (|| {
@@ -420,7 +438,10 @@ fn run() -> Result<()> {
             // On SIGTERM/SIGINT: one last drain (e.g. the fault event that ended the
             // run), then close the file.
             let mut terminating = false;
-            match waiter.wait(idle_timeout)? {
+            let wait_start = Instant::now();
+            let outcome = waiter.wait(idle_timeout);
+            waited += wait_start.elapsed();
+            match outcome? {
                 WaitOutcome::Terminate => terminating = true,
                 WaitOutcome::TimedOut => {
                     bail!(
@@ -468,6 +489,7 @@ fn run() -> Result<()> {
                 return Ok(());
             }
             if let Some(h) = latest {
+                clock_frames = h.frame + 1;
                 if final_frame {
                     finished = true;
                     return Ok(());
@@ -491,6 +513,15 @@ fn run() -> Result<()> {
         ));
     }
     let (messages, bytes) = (sink.mcap.messages(), sink.mcap.bytes());
+    let busy = loop_start.elapsed().saturating_sub(waited);
+    let own = BTreeMap::from([
+        ("busy_s".to_string(), format!("{:.6}", busy.as_secs_f64())),
+        ("cpu_s".to_string(), format!("{:.6}", process_cpu_s())),
+        ("clock_frames".to_string(), clock_frames.to_string()),
+        ("messages".to_string(), messages.to_string()),
+        ("bytes".to_string(), bytes.to_string()),
+    ]);
+    sink.mcap.metadata("aviary.recorder", own)?;
     sink.mcap.finish().context("finishing the MCAP file")?;
     if finished {
         // The file is complete: let the sim end the run.

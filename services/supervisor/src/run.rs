@@ -515,6 +515,22 @@ fn print_summary(s: &RunSummary, scenario: &Scenario, output: &Path) {
             st.sync_p99_ns as f64 / 1e3,
         );
     }
+    if let Some(x) = s.swarm_split() {
+        println!(
+            "  per lockstep step ({} steps, wall {:.1} µs): sim physics {:.1} µs, sim publish {:.1} µs; consensus ({} process{}, mean): beacons {:.1} µs, fan-out {:.1} µs, law {:.1} µs, commands {:.1} µs; recorder busy {}",
+            x.steps,
+            x.wall_us,
+            x.sim_physics_us,
+            x.sim_publish_us,
+            x.processes,
+            if x.processes == 1 { "" } else { "es" },
+            x.beacons_us,
+            x.fanout_us,
+            x.law_us,
+            x.commands_us,
+            x.recorder_busy_us.map_or_else(|| "unknown".to_string(), |r| format!("{r:.1} µs")),
+        );
+    }
     for f in &s.faults {
         println!("  fault: {f}");
     }

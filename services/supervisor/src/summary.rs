@@ -4,10 +4,10 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use aviary_consensus::swarm_metrics::{algebraic_connectivity, frame_metrics};
+use aviary_consensus::swarm_metrics::{algebraic_connectivity, frame_metrics, FrameMetrics};
 use aviary_consensus::Neighbours;
 use aviary_interfaces::msgs::{
-    event_kind, AgentState, Event, RunStats, State, SwarmHeader, STATUS_COLLIDING,
+    event_kind, AgentState, ConsensusStats, Event, RunStats, State, SwarmHeader, STATUS_COLLIDING,
 };
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::{parse_relative, TopicKind};
@@ -82,8 +82,67 @@ pub struct RunSummary {
     /// [`other_channels`](Self::other_channels).
     pub channel_counts: BTreeMap<String, u64>,
     pub stats: Option<RunStats>,
+    /// Each consensus process's last (cumulative) timing, by process index.
+    pub consensus: BTreeMap<u32, ConsensusStats>,
+    /// The recorder's own account (its `aviary.recorder` metadata record).
+    pub recorder: Option<RecorderStats>,
     /// Fault events (non-fatal ones, e.g. rejected commands, included).
     pub faults: Vec<String>,
+}
+
+/// One lockstep step of a swarm run (a control frame: the physics steps since the
+/// last one, the states out, the consensus step, the commands back), split by who
+/// spends it [µs per step].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwarmSplit {
+    /// Steps (the sim's control frames).
+    pub steps: u64,
+    /// Consensus processes.
+    pub processes: usize,
+    /// Sim: integrating every agent over the step, and publishing (clock, states).
+    pub sim_physics_us: f64,
+    pub sim_publish_us: f64,
+    /// Consensus (mean over processes): states → own beacons out; own beacons out →
+    /// every part joined (the beacon fan-out); the agents' steps (radio + law); law
+    /// records and commands out.
+    pub beacons_us: f64,
+    pub fanout_us: f64,
+    pub law_us: f64,
+    pub commands_us: f64,
+    /// Recorder busy time per step (it runs beside the lockstep, on the other core).
+    pub recorder_busy_us: Option<f64>,
+    /// Wall time per step of the whole lockstep loop.
+    pub wall_us: f64,
+}
+
+/// The recorder's `aviary.recorder` metadata record.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecorderStats {
+    /// Wall time outside its wait (draining, encoding, compressing, writing) [s].
+    pub busy_s: f64,
+    /// Its CPU time, user + system [s].
+    pub cpu_s: f64,
+    /// Clock frames it drained.
+    pub clock_frames: u64,
+}
+
+impl RecorderStats {
+    /// The record's values (None if one is missing or not a finite, non-negative
+    /// number).
+    pub fn from_metadata(pairs: &BTreeMap<String, String>) -> Option<RecorderStats> {
+        let num = |k: &str| {
+            pairs
+                .get(k)?
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+        };
+        Some(RecorderStats {
+            busy_s: num("busy_s")?,
+            cpu_s: num("cpu_s")?,
+            clock_frames: pairs.get("clock_frames")?.parse().ok()?,
+        })
+    }
 }
 
 impl RunSummary {
@@ -109,6 +168,38 @@ impl RunSummary {
     pub fn real_time_factor(&self) -> Option<f64> {
         self.stats
             .map(|s| s.sim_ns as f64 / (s.wall_ns.max(1)) as f64)
+    }
+
+    /// Where one lockstep step of a swarm run goes (None without the sim's stats or
+    /// without consensus processes).
+    pub fn swarm_split(&self) -> Option<SwarmSplit> {
+        let st = self.stats?;
+        if self.consensus.is_empty() {
+            return None;
+        }
+        let steps = st.sync_frames.max(1) as f64;
+        let per_step = |ns: u64| ns as f64 / steps * 1e-3;
+        let processes = self.consensus.len() as f64;
+        // Each process serves every step: the mean over processes of its per-step time.
+        let mean = |f: fn(&ConsensusStats) -> u64| {
+            self.consensus
+                .values()
+                .map(|c| f(c) as f64 / c.steps.max(1) as f64 * 1e-3)
+                .sum::<f64>()
+                / processes
+        };
+        Some(SwarmSplit {
+            steps: st.sync_frames,
+            processes: self.consensus.len(),
+            sim_physics_us: per_step(st.physics_ns),
+            sim_publish_us: per_step(st.publish_ns),
+            beacons_us: mean(|c| c.beacons_ns),
+            fanout_us: mean(|c| c.fanout_ns),
+            law_us: mean(|c| c.law_ns),
+            commands_us: mean(|c| c.publish_ns),
+            recorder_busy_us: self.recorder.map(|r| r.busy_s * 1e6 / steps),
+            wall_us: per_step(st.wall_ns),
+        })
     }
 
     /// Latest goal time over the vehicles (None if any did not reach it).
@@ -222,6 +313,8 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         swarm: None,
         channel_counts: BTreeMap::new(),
         stats: None,
+        consensus: BTreeMap::new(),
+        recorder: None,
         faults: Vec::new(),
     };
     // Every channel the file declares, so one that recorded nothing (the run-level
@@ -230,6 +323,15 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
     if let Ok(Some(s)) = mcap::Summary::read(bytes) {
         for ch in s.channels.values() {
             summary.channel_counts.entry(ch.topic.clone()).or_default();
+        }
+        for index in s
+            .metadata_indexes
+            .iter()
+            .filter(|m| m.name == "aviary.recorder")
+        {
+            if let Ok(m) = mcap::read::metadata(bytes, index) {
+                summary.recorder = RecorderStats::from_metadata(&m.metadata);
+            }
         }
     }
     let stream = mcap::MessageStream::new(bytes).map_err(|e| SummaryError::Read {
@@ -252,7 +354,11 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         let Some(kind) = parse_relative(topic).map(|t| t.kind) else {
             continue;
         };
-        if kind == TopicKind::Stats {
+        if kind == TopicKind::ConsensusStats {
+            let c = decode_cdr::<ConsensusStats>(&m.data)
+                .ok_or_else(|| bad(topic, "ConsensusStats"))?;
+            summary.consensus.insert(c.group, c);
+        } else if kind == TopicKind::Stats {
             summary.stats =
                 Some(decode_cdr::<RunStats>(&m.data).ok_or_else(|| bad(topic, "RunStats"))?);
         } else if kind == TopicKind::State {
@@ -343,8 +449,9 @@ fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
 }
 
-/// Folds the recorded `swarm/state` frames into a [`SwarmSummary`].
-struct SwarmAccumulator {
+/// Folds the recorded `swarm/state` frames into a [`SwarmSummary`] (also the report's,
+/// `report::swarm_data`).
+pub(crate) struct SwarmAccumulator {
     r_c: f64,
     d_ij: f64,
     neighbours: Neighbours,
@@ -356,7 +463,7 @@ struct SwarmAccumulator {
 
 impl SwarmAccumulator {
     /// For a flocking scenario (else `None`: nothing to judge a swarm by).
-    fn new(s: &Scenario) -> Option<Self> {
+    pub(crate) fn new(s: &Scenario) -> Option<Self> {
         let swarm = s.swarm.as_ref()?;
         let setup = aviary_consensus::laws::flocking_setup(s).ok()?;
         Some(SwarmAccumulator {
@@ -382,7 +489,8 @@ impl SwarmAccumulator {
         })
     }
 
-    fn frame(&mut self, t: f64, states: &[AgentState]) {
+    /// One frame; returns its metrics.
+    pub(crate) fn frame(&mut self, t: f64, states: &[AgentState]) -> FrameMetrics {
         let m = frame_metrics(states, self.r_c, self.d_ij, self.neighbours);
         let o = &mut self.out;
         if m.min_distance < o.min_distance {
@@ -404,9 +512,10 @@ impl SwarmAccumulator {
         o.final_formation_error = m.formation_error;
         o.final_velocity_spread = m.velocity_spread;
         self.last = Some(states.to_vec());
+        m
     }
 
-    fn finish(mut self) -> SwarmSummary {
+    pub(crate) fn finish(mut self) -> SwarmSummary {
         if let Some(last) = &self.last {
             let d: Vec<f64> = last.iter().map(|s| dist(&s.position, &self.goal)).collect();
             self.out.final_in_goal = d.iter().filter(|d| **d <= self.goal_radius).count();

@@ -55,13 +55,16 @@ impl Recording {
         self.messages.iter().filter(|m| m.topic == topic).count()
     }
 
-    /// Every message of `topic` decoded as `T`, in recorded order.
-    /// Payloads per channel, in recorded order, without the wall-clock `/stats`
-    /// (what two runs of one seed must share byte for byte).
+    /// Payloads per channel, in recorded order, without the wall-clock timing
+    /// channels (what two runs of one seed, or two groupings, must share byte for
+    /// byte).
     pub fn payloads(&self) -> BTreeMap<String, Vec<Vec<u8>>> {
         let mut out: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
         for m in &self.messages {
-            if m.topic != "/stats" {
+            // Timing diagnostics (the sim's `/stats`, each consensus process's
+            // `swarm/consensus_stats`) are wall-clock measurements: not part of what
+            // a run must reproduce.
+            if m.topic != "/stats" && m.topic != "/swarm/consensus_stats" {
                 out.entry(m.topic.clone()).or_default().push(m.data.clone());
             }
         }

@@ -1,19 +1,21 @@
 //! What a report plots, read from a recording in one streaming pass: per vehicle the
 //! series of its state, perception, reference, avoidance state and events (nothing
-//! else is kept: clouds and commands are counted, not stored), the run's last
-//! `RunStats`, and the run summary with the scenario's success criteria.
+//! else is kept: clouds and commands are counted, not stored), for a swarm run the
+//! per-frame scalars and sampled paths of `swarm/state` ([`super::swarm_data`]), the
+//! run's last `RunStats`, and the run summary with the scenario's success criteria.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use aviary_interfaces::msgs::{
-    event_kind, AvoidanceState, Event, Perception, RunStats, State, TrajectoryReference,
-    STATUS_COLLIDING,
+    event_kind, AgentState, AvoidanceState, Event, Perception, RunStats, State, SwarmHeader,
+    TrajectoryReference, STATUS_COLLIDING,
 };
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::TopicKind;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::swarm_data::{SwarmData, SwarmPass};
 use super::ReportError;
 use crate::recording::{RecordingFile, RecordingOpenError};
 use crate::summary::{RunSummary, VehicleSummary};
@@ -126,9 +128,19 @@ pub struct RunData {
     pub scenario: Scenario,
     pub thresholds: Thresholds,
     pub vehicles: Vec<VehicleData>,
+    /// Swarm runs (a `[swarm]`): what the swarm figures draw; `vehicles` then has no
+    /// per-vehicle series (the agents' states are in `swarm/state`).
+    pub swarm: Option<SwarmData>,
     pub summary: RunSummary,
     /// Sim time of the last message [s].
     pub end_s: f64,
+}
+
+impl RunData {
+    /// A swarm run (`[consensus]` or `[swarm]`): the per-vehicle figures do not apply.
+    pub fn is_swarm(&self) -> bool {
+        self.scenario.is_swarm() || self.swarm.is_some()
+    }
 }
 
 impl RunData {
@@ -194,6 +206,7 @@ struct Accumulator {
     last_pos: Vec<Option<[f64; 3]>>,
     /// Channel ids already checked against this build's layouts.
     checked: BTreeMap<u16, bool>,
+    swarm: Option<SwarmPass>,
     end_s: f64,
 }
 
@@ -236,11 +249,14 @@ impl Accumulator {
                     .collect(),
                 channel_counts: BTreeMap::new(),
                 stats: None,
+                consensus: BTreeMap::new(),
+                recorder: None,
                 faults: Vec::new(),
             },
             colliding: vec![false; n],
             last_pos: vec![None; n],
             checked: BTreeMap::new(),
+            swarm: SwarmPass::new(s),
             end_s: 0.0,
         }
     }
@@ -265,6 +281,7 @@ impl Accumulator {
                 | TopicKind::Avoidance
                 | TopicKind::Events
                 | TopicKind::Stats
+                | TopicKind::SwarmState
         ) {
             return Ok(());
         }
@@ -331,7 +348,41 @@ impl Accumulator {
                 }
             }
             TopicKind::Events => self.event(t, &m.decode::<Event>().map_err(bad)?),
+            TopicKind::SwarmState => self.swarm_frame(&ch.name, &m.data)?,
             _ => {}
+        }
+        Ok(())
+    }
+
+    /// One `swarm/state` message: the joined slice of every agent's state. The
+    /// per-agent outcome follows `summary::summarize`.
+    fn swarm_frame(&mut self, channel: &str, data: &[u8]) -> Result<(), String> {
+        let bad =
+            || format!("a message on `{channel}` does not decode as [AgentState] + SwarmHeader");
+        let (h, raw, n) =
+            aviary_recorder::decode_slice_cdr::<AgentState, SwarmHeader>(data).ok_or_else(bad)?;
+        let states = raw
+            .chunks_exact(std::mem::size_of::<AgentState>())
+            .map(aviary_interfaces::zero_copy::from_bytes::<AgentState>)
+            .collect::<Option<Vec<AgentState>>>()
+            .filter(|s| s.len() == n)
+            .ok_or_else(bad)?;
+        for st in &states {
+            let i = st.vehicle as usize;
+            let (Some(s), Some(v)) = (self.summary.vehicles.get_mut(i), self.vehicles.get(i))
+            else {
+                continue;
+            };
+            s.min_clearance = s.min_clearance.min(st.clearance);
+            self.colliding[i] |= st.status & STATUS_COLLIDING != 0;
+            s.final_goal_distance = dist(st.position, v.goal);
+            if let Some(lp) = self.last_pos[i] {
+                s.path_length += dist(st.position, lp);
+            }
+            self.last_pos[i] = Some(st.position);
+        }
+        if let Some(w) = &mut self.swarm {
+            w.frame(h.header.stamp_ns as f64 * 1e-9, &states);
         }
         Ok(())
     }
@@ -390,11 +441,17 @@ impl Accumulator {
             v.references.sort_by(|a, b| a.t.total_cmp(&b.t));
             v.mode_switches.sort_by(|a, b| a.t.total_cmp(&b.t));
         }
+        let swarm = self.swarm.map(|w| {
+            let (data, summary) = w.finish();
+            self.summary.swarm = summary;
+            data
+        });
         RunData {
             meta,
             scenario,
             thresholds,
             vehicles: self.vehicles,
+            swarm,
             summary: self.summary,
             end_s: self.end_s,
         }

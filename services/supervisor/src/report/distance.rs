@@ -22,6 +22,9 @@ impl Figure for Distance {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
+        if run.is_swarm() {
+            return None;
+        }
         let th = &run.thresholds;
         let panels = run
             .vehicles

@@ -19,7 +19,7 @@ impl Figure for Fleet {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
-        if run.vehicles.len() < 2 {
+        if run.is_swarm() || run.vehicles.len() < 2 {
             return None;
         }
         let mut sep = Panel::new("Inter-vehicle distance", "t [s]", "distance [m]");

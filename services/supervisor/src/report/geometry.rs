@@ -1,5 +1,7 @@
 //! Obstacles seen from a view: their true cross-sections under orthographic projection
-//! onto a world plane (x–y top view, x–z and y–z side views), as closed outlines.
+//! onto a world plane (x–y top view, x–z and y–z side views), as closed outlines, and
+//! their outlines in an orthographic view along any direction ([`Oblique`], the swarm
+//! paths' 3D view; see [`oblique_outlines`]).
 //!
 //! * sphere → circle; upright cylinder → circle (top) or rectangle (side);
 //! * box (yawed about z) → convex hull of its eight projected corners;
@@ -64,6 +66,118 @@ impl View {
 const ROUND: usize = 96;
 /// Above this many triangles a mesh is drawn as the convex hull of its vertices.
 const MAX_MESH_TRIANGLES: usize = 20_000;
+
+/// An orthographic view along any direction (the swarm paths' 3D view): world points
+/// onto the plane of two orthonormal screen axes, `u` to the right and `v` up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Oblique {
+    pub u: Vec3,
+    pub v: Vec3,
+}
+
+impl Oblique {
+    /// Looking at the origin from azimuth `az` (about +z, from +x) and elevation `el`
+    /// above the x–y plane [deg]: `u = (−sin az, cos az, 0)`, `v = (−sin el cos az,
+    /// −sin el sin az, cos el)`, so world z points up on the screen (el < 90°).
+    pub fn from_angles(az_deg: f64, el_deg: f64) -> Oblique {
+        let (az, el) = (az_deg.to_radians(), el_deg.to_radians());
+        Oblique {
+            u: Vec3::new(-az.sin(), az.cos(), 0.0),
+            v: Vec3::new(-el.sin() * az.cos(), -el.sin() * az.sin(), el.cos()),
+        }
+    }
+
+    /// A world point on the screen.
+    pub fn project(&self, p: [f64; 3]) -> (f64, f64) {
+        let p = Vec3::from(p);
+        (self.u.dot(&p), self.v.dot(&p))
+    }
+}
+
+/// The obstacle's outline in an [`Oblique`] view, as [`outlines`] does for the axis
+/// views: sphere → circle; ellipsoid → the ellipse of shape `P M Pᵀ` (`P` the rows
+/// `u`, `v`); box → hull of its projected corners; upright cylinder → hull of its two
+/// rims; mesh → its projected triangles.
+pub fn oblique_outlines(obstacle: &ObstacleConfig, view: &Oblique) -> Vec<Vec<(f64, f64)>> {
+    match obstacle {
+        ObstacleConfig::Sphere { center, radius } => {
+            vec![ellipse(
+                view.project(*center),
+                [[radius * radius, 0.0], [0.0, radius * radius]],
+            )]
+        }
+        ObstacleConfig::Ellipsoid {
+            center,
+            semi_axes,
+            rotation_deg,
+        } => {
+            let m = ellipsoid_shape(*semi_axes, *rotation_deg);
+            let (u, v) = (view.u, view.v);
+            let s = [
+                [u.dot(&(m * u)), u.dot(&(m * v))],
+                [v.dot(&(m * u)), v.dot(&(m * v))],
+            ];
+            vec![ellipse(view.project(*center), s)]
+        }
+        ObstacleConfig::Box {
+            center,
+            half_extents,
+            yaw_deg,
+        } => {
+            let r = rotation_from_rpy_deg([0.0, 0.0, *yaw_deg]);
+            let c = Vec3::from(*center);
+            let mut pts = Vec::with_capacity(8);
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        let local = Vec3::new(
+                            sx * half_extents[0],
+                            sy * half_extents[1],
+                            sz * half_extents[2],
+                        );
+                        let w = c + r * local;
+                        pts.push(view.project([w.x, w.y, w.z]));
+                    }
+                }
+            }
+            vec![convex_hull(pts)]
+        }
+        ObstacleConfig::Cylinder {
+            center,
+            radius,
+            half_height,
+        } => {
+            let mut pts = Vec::with_capacity(2 * ROUND);
+            for dz in [-half_height, *half_height] {
+                for k in 0..ROUND {
+                    let t = std::f64::consts::TAU * k as f64 / ROUND as f64;
+                    pts.push(view.project([
+                        center[0] + radius * t.cos(),
+                        center[1] + radius * t.sin(),
+                        center[2] + dz,
+                    ]));
+                }
+            }
+            vec![convex_hull(pts)]
+        }
+        ObstacleConfig::Mesh {
+            vertices,
+            triangles,
+        } => {
+            let p = |k: u32| vertices.get(k as usize).map(|v| view.project(*v));
+            if triangles.len() > MAX_MESH_TRIANGLES {
+                return vec![convex_hull(
+                    vertices.iter().map(|v| view.project(*v)).collect(),
+                )];
+            }
+            triangles
+                .iter()
+                .filter_map(|t| Some(vec![p(t[0])?, p(t[1])?, p(t[2])?]))
+                .filter(|t| area2(t[0], t[1], t[2]).abs() > 1e-12)
+                .collect()
+        }
+    }
+}
 
 /// The obstacle's cross-section in `view`: closed polygons (last vertex ≠ first), each
 /// to be filled; their union is the shadow.
@@ -402,5 +516,124 @@ mod tests {
             (f64::NAN, 3.0),
         ]);
         assert_eq!(h, vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]);
+    }
+    /// Vertices as a sorted list (for comparing outlines that start elsewhere).
+    fn sorted(mut v: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        v
+    }
+
+    /// Along an axis the oblique view is that axis view: azimuth −90° looks along +y
+    /// (u = x), elevation 90° from above (v = y), elevation 0 from the side (v = z).
+    #[test]
+    fn an_oblique_view_along_an_axis_is_that_axis_view() {
+        let obstacles = [
+            ObstacleConfig::Sphere {
+                center: [1.0, 2.0, 3.0],
+                radius: 1.5,
+            },
+            ObstacleConfig::Ellipsoid {
+                center: [1.0, -2.0, 3.0],
+                semi_axes: [3.0, 1.0, 0.6],
+                rotation_deg: [20.0, -35.0, 70.0],
+            },
+            ObstacleConfig::Box {
+                center: [1.0, 2.0, 3.0],
+                half_extents: [2.0, 1.0, 0.5],
+                yaw_deg: 30.0,
+            },
+        ];
+        let x = Vec3::new(1.0, 0.0, 0.0);
+        for (view, (az, el), v) in [
+            (View::Xy, (-90.0, 90.0), Vec3::new(0.0, 1.0, 0.0)),
+            (View::Xz, (-90.0, 0.0), Vec3::new(0.0, 0.0, 1.0)),
+        ] {
+            let angles = Oblique::from_angles(az, el);
+            assert!((angles.u - x).norm() < 1e-12 && (angles.v - v).norm() < 1e-12);
+            // The exact axes (cos 90° is not 0 in floating point).
+            let o = Oblique { u: x, v };
+            for obstacle in &obstacles {
+                let a = outlines(obstacle, view).remove(0);
+                let b = oblique_outlines(obstacle, &o).remove(0);
+                assert_eq!(a.len(), b.len(), "{view:?} {obstacle:?}");
+                let (a, b) = match obstacle {
+                    // Both hulls, each from its own lowest vertex.
+                    ObstacleConfig::Box { .. } => (sorted(a), sorted(b)),
+                    _ => (a, b),
+                };
+                for (p, q) in a.iter().zip(&b) {
+                    assert!(
+                        (p.0 - q.0).abs() < 1e-9 && (p.1 - q.1).abs() < 1e-9,
+                        "{view:?} {obstacle:?}: {p:?} vs {q:?}"
+                    );
+                }
+            }
+        }
+        // An upright cylinder from the side: the rectangle's extent.
+        let cyl = ObstacleConfig::Cylinder {
+            center: [0.0, 4.0, 2.0],
+            radius: 0.5,
+            half_height: 2.0,
+        };
+        let o = Oblique {
+            u: Vec3::new(0.0, 1.0, 0.0),
+            v: Vec3::new(0.0, 0.0, 1.0),
+        };
+        let side = oblique_outlines(&cyl, &o).remove(0);
+        let ext = |f: fn(&(f64, f64)) -> f64| {
+            side.iter()
+                .map(f)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    (l.min(v), h.max(v))
+                })
+        };
+        let (u, v) = (ext(|p| p.0), ext(|p| p.1));
+        assert!(
+            (u.0 - 3.5).abs() < 1e-9 && (u.1 - 4.5).abs() < 1e-9,
+            "{u:?}"
+        );
+        assert!(v.0.abs() < 1e-9 && (v.1 - 4.0).abs() < 1e-9, "{v:?}");
+    }
+
+    /// From any direction: a sphere is a circle of its radius, and a rotated
+    /// ellipsoid's outline holds every projected surface point, touching the extreme
+    /// ones.
+    #[test]
+    fn oblique_outlines_are_true_silhouettes() {
+        let o = Oblique::from_angles(-60.0, 25.0);
+        assert!(o.u.dot(&o.v).abs() < 1e-12 && (o.u.norm() - 1.0).abs() < 1e-12);
+        assert!((o.v.norm() - 1.0).abs() < 1e-12 && o.v.z > 0.0, "z is up");
+        let sphere = ObstacleConfig::Sphere {
+            center: [30.0, 30.0, 45.0],
+            radius: 5.0,
+        };
+        let c = o.project([30.0, 30.0, 45.0]);
+        for (x, y) in &oblique_outlines(&sphere, &o)[0] {
+            assert!((((x - c.0).powi(2) + (y - c.1).powi(2)).sqrt() - 5.0).abs() < 1e-9);
+        }
+        let (axes, rpy) = ([3.0, 1.0, 0.6], [20.0, -35.0, 70.0]);
+        let ell = ObstacleConfig::Ellipsoid {
+            center: [0.0; 3],
+            semi_axes: axes,
+            rotation_deg: rpy,
+        };
+        let m = ellipsoid_shape(axes, rpy);
+        let s = [
+            [o.u.dot(&(m * o.u)), o.u.dot(&(m * o.v))],
+            [o.v.dot(&(m * o.u)), o.v.dot(&(m * o.v))],
+        ];
+        let msqrt =
+            rotation_from_rpy_deg(rpy).into_inner() * Mat3::from_diagonal(&Vec3::from(axes));
+        let mut max_form: f64 = 0.0;
+        for u in directions(4000) {
+            let x = msqrt * u;
+            let f = ellipse_form(s, o.project([x.x, x.y, x.z]));
+            assert!(f <= 1.0 + 1e-9, "surface point outside ({f})");
+            max_form = max_form.max(f);
+        }
+        assert!(max_form > 0.999, "outline too loose ({max_form})");
+        for p in &oblique_outlines(&ell, &o)[0] {
+            assert!((ellipse_form(s, *p) - 1.0).abs() < 1e-9);
+        }
     }
 }

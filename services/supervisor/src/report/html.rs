@@ -135,6 +135,10 @@ pub fn page(
     }
     let _ = writeln!(h, "</table>");
 
+    if let Some(w) = &s.swarm {
+        swarm_table(&mut h, w, run);
+    }
+
     if let Some(st) = s.stats {
         let frames = st.frames.max(1) as f64;
         let per = |ns: u64| format!("{:.1} µs", ns as f64 / frames / 1e3);
@@ -195,4 +199,80 @@ pub fn page(
     }
     let _ = writeln!(h, "</table>\n</body></html>");
     h
+}
+
+/// The swarm outcome (`SwarmSummary`, as `aviary run` judges it) beside
+/// `[success.swarm]`.
+fn swarm_table(h: &mut String, w: &crate::summary::SwarmSummary, run: &RunData) {
+    let c = run.scenario.success.swarm.as_ref();
+    let n = run.summary.vehicles.len();
+    let judged = |ok: bool| if ok { "n pass" } else { "n fail" };
+    let class = |ok: Option<bool>| ok.map_or("n", judged);
+    let _ = writeln!(
+        h,
+        "<h2>Swarm</h2>\n<table id=\"swarm\"><tr><th>measure</th><th>value</th><th>criterion</th></tr>"
+    );
+    let mut row = |k: &str, ok: Option<bool>, v: String, crit: String| {
+        let _ = writeln!(
+            h,
+            "<tr><th>{}</th><td class=\"{}\">{v}</td><td>{}</td></tr>",
+            esc(k),
+            class(ok),
+            esc(&crit)
+        );
+    };
+    row("frames", None, w.frames.to_string(), String::new());
+    row(
+        "minimum inter-agent distance",
+        c.map(|c| w.min_distance >= c.min_separation),
+        format!(
+            "{} at t = {}",
+            num(w.min_distance, "m"),
+            num(w.min_distance_at_s, "s")
+        ),
+        c.map_or_else(String::new, |c| format!("≥ {} m", c.min_separation)),
+    );
+    row(
+        "communication graph",
+        c.filter(|c| c.connected).map(|_| w.always_connected),
+        match w.disconnected_at_s {
+            None => "connected at every frame".to_string(),
+            Some(t) => format!("disconnected at t = {}", num(t, "s")),
+        },
+        c.filter(|c| c.connected)
+            .map_or_else(String::new, |_| "connected".into()),
+    );
+    row(
+        "minimum λ2",
+        None,
+        w.min_lambda2.map_or_else(
+            || "not computed (over 200 agents)".to_string(),
+            |l| format!("{l:.4} ({} frames)", w.lambda2_frames),
+        ),
+        String::new(),
+    );
+    row(
+        "final formation error",
+        c.map(|c| w.final_formation_error <= c.formation_tolerance),
+        num(w.final_formation_error, "m"),
+        c.map_or_else(String::new, |c| format!("≤ {} m", c.formation_tolerance)),
+    );
+    row(
+        "final velocity spread",
+        c.map(|c| w.final_velocity_spread <= c.velocity_tolerance),
+        num(w.final_velocity_spread, "m/s"),
+        c.map_or_else(String::new, |c| format!("≤ {} m/s", c.velocity_tolerance)),
+    );
+    row(
+        "agents in G at the end",
+        c.filter(|c| c.in_goal_at_end).map(|_| w.final_in_goal >= n),
+        format!(
+            "{} of {n} (farthest {} from q_G)",
+            w.final_in_goal,
+            num(w.final_max_goal_distance, "m")
+        ),
+        c.filter(|c| c.in_goal_at_end)
+            .map_or_else(String::new, |_| "all".into()),
+    );
+    let _ = writeln!(h, "</table>");
 }

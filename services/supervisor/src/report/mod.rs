@@ -9,14 +9,22 @@
 pub mod data;
 pub mod distance;
 pub mod fleet;
+pub mod formation;
 pub mod geometry;
+pub mod goal_region;
 pub mod html;
 pub mod modes;
 pub mod paths;
 pub mod plot;
 pub mod render;
+pub mod separation;
 pub mod speed;
+pub mod swarm_data;
+pub mod swarm_paths;
 pub mod tracking;
+
+#[cfg(test)]
+mod swarm_tests;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,7 +44,8 @@ pub trait Figure: Sync {
 }
 
 /// Every figure kind, in the order the report shows them. A later chapter adds its
-/// figure (formation error, coverage, tunnel sections) as one file and one line here.
+/// figure (coverage, tunnel sections) as one file and one line here. The per-vehicle
+/// figures do not apply to a swarm run, the swarm ones (ch. 8) only to one.
 pub const FIGURES: &[&dyn Figure] = &[
     &paths::Paths,
     &distance::Distance,
@@ -44,6 +53,10 @@ pub const FIGURES: &[&dyn Figure] = &[
     &modes::Modes,
     &tracking::Tracking,
     &fleet::Fleet,
+    &swarm_paths::SwarmPaths,
+    &separation::Separation,
+    &formation::Formation,
+    &goal_region::GoalRegion,
 ];
 
 /// Image formats to write.

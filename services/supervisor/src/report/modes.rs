@@ -22,6 +22,9 @@ impl Figure for Modes {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
+        if run.is_swarm() {
+            return None;
+        }
         let panels = run
             .vehicles
             .iter()

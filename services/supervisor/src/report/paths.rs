@@ -21,6 +21,10 @@ impl Figure for Paths {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
+        // A swarm records no per-vehicle series: its figures are the swarm ones.
+        if run.is_swarm() {
+            return None;
+        }
         let mut panels: Vec<Panel> = View::ALL.iter().map(|v| view_panel(run, *v)).collect();
         let mut notes = vec!["Obstacles:".to_string()];
         for (k, o) in run.scenario.world.obstacles.iter().enumerate() {

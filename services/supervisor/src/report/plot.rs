@@ -101,6 +101,9 @@ pub enum MarkerKind {
     Cross,
     /// Filled triangle (mode switch).
     Triangle,
+    /// Small filled circle and small cross (the starts and ends of a large swarm).
+    SmallDot,
+    SmallCross,
 }
 
 /// Markers of one kind and colour.

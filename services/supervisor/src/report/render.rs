@@ -264,6 +264,12 @@ fn draw_panel<DB: DrawingBackend>(
             MarkerKind::Triangle => {
                 chart.draw_series(pts.iter().map(|p| TriangleMarker::new(*p, 7, c.filled())))
             }
+            MarkerKind::SmallDot => {
+                chart.draw_series(pts.iter().map(|p| Circle::new(*p, 2, c.filled())))
+            }
+            MarkerKind::SmallCross => {
+                chart.draw_series(pts.iter().map(|p| Cross::new(*p, 3, c.stroke_width(1))))
+            }
         }
         .map_err(draw_err)?;
         if !m.label.is_empty() && !pts.is_empty() {
@@ -278,6 +284,12 @@ fn draw_panel<DB: DrawingBackend>(
                 }
                 MarkerKind::Triangle => {
                     anno.legend(move |(px, py)| TriangleMarker::new((px + 9, py), 6, lc.filled()));
+                }
+                MarkerKind::SmallDot => {
+                    anno.legend(move |(px, py)| Circle::new((px + 9, py), 2, lc.filled()));
+                }
+                MarkerKind::SmallCross => {
+                    anno.legend(move |(px, py)| Cross::new((px + 9, py), 3, lc.stroke_width(1)));
                 }
             }
         }

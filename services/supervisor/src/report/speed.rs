@@ -20,6 +20,9 @@ impl Figure for Speed {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
+        if run.is_swarm() {
+            return None;
+        }
         let th = &run.thresholds;
         let mut v_panel = Panel::new("Speed", "t [s]", "‖v‖ [m/s]");
         let mut w_panel = Panel::new("Angular speed", "t [s]", "‖Ω‖ [rad/s]");

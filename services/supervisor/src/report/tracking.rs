@@ -18,7 +18,7 @@ impl Figure for Tracking {
     }
 
     fn build(&self, run: &RunData) -> Option<Plot> {
-        if !run.vehicles.iter().any(|v| v.has_reference) {
+        if run.is_swarm() || !run.vehicles.iter().any(|v| v.has_reference) {
             return None;
         }
         let mut p = Panel::new("Tracking error", "t [s]", "‖p − p_r‖ [m]");
