@@ -34,6 +34,8 @@ echo "== 2. lockstep chain =="
 echo "== 3. whole stack =="
 "$bench" rtf "${quick[@]}"
 "$bench" recorder "${quick[@]}"
+echo "== 3b. ch8 swarms, 10 to 1,000 agents =="
+"$bench" swarm "${quick[@]}" --json "$out/swarm.json"
 echo "== 4. criterion: camera, physics, laws =="
 # `--bench '*'`: only the criterion targets (`--benches` would also run every unit-test
 # harness in release).

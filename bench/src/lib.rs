@@ -10,6 +10,7 @@ pub mod payload;
 pub mod report;
 pub mod scenario;
 pub mod stats;
+pub mod swarm_scenario;
 
 /// A transport under test.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]

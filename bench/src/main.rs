@@ -6,6 +6,7 @@ mod iox;
 mod lockstep;
 mod process;
 mod stack;
+mod swarm;
 
 use clap::{Parser, Subcommand};
 
@@ -32,6 +33,10 @@ enum Cmd {
     /// Real-time factor of the default scenario with the whole process group and
     /// recording on, over repeated runs (read back from each run's `/stats`).
     Rtf(stack::RtfArgs),
+    /// ch8 swarms of growing size through the whole process group (real-time factor,
+    /// per-step split into sim, beacons, fan-out, law, recorder) and the beacon
+    /// exchange against a bare iceoryx2 slice publish of the same bytes.
+    Swarm(swarm::SwarmArgs),
     /// Sustained MB/s the recorder takes into MCAP (zstd) at growing camera rates,
     /// each run checked for drops (contiguous sequence numbers, scheduled counts).
     Recorder(stack::RecorderArgs),
@@ -48,6 +53,7 @@ fn main() {
         Cmd::Lockstep(a) => ("aviary-bench lockstep", lockstep::run(a)),
         Cmd::Rtf(a) => ("aviary-bench rtf", stack::run_rtf(a)),
         Cmd::Recorder(a) => ("aviary-bench recorder", stack::run_recorder(a)),
+        Cmd::Swarm(a) => ("aviary-bench swarm", swarm::run(a)),
         Cmd::HopPeer(a) => ("aviary-bench peer", hop::peer(a)),
         Cmd::Stage(a) => ("aviary-bench stage", lockstep::stage(a)),
     };

@@ -73,7 +73,7 @@ impl RunRecord {
     }
 }
 
-fn aviary_exe() -> Result<PathBuf> {
+pub fn aviary_exe() -> Result<PathBuf> {
     let exe = std::env::current_exe().context("locating this executable")?;
     let dir = exe.parent().context("executable directory")?;
     let aviary = dir.join("aviary");

@@ -1,4 +1,4 @@
-//! End-to-end: both quick modes run every transport and size across real processes,
+//! End-to-end: the quick modes run every transport and size across real processes,
 //! exit 0, write their JSON, and leave no process or shared memory behind. Nothing
 //! about speed is asserted (speed lives in the numbers the commands print).
 
@@ -103,6 +103,42 @@ fn lockstep_quick_runs_both_loops() {
     assert!(json["chain"]["n"].as_u64().is_some_and(|n| n > 0));
     assert_eq!(json["chain"]["n"], json["ring"]["n"]);
     assert!(json["ratio_p50"].as_f64().is_some());
+    assert_eq!(leftovers(pid), Vec::<String>::new());
+    assert_eq!(peers_of(pid), Vec::<String>::new());
+}
+
+#[test]
+fn swarm_quick_measures_every_size_through_the_whole_group() {
+    let (out, json, pid) = quick("swarm");
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("beacon fan-out") && table.contains("bare iceoryx2"),
+        "{table}"
+    );
+    let sizes = json["sizes"].as_array().expect("sizes");
+    assert_eq!(
+        sizes
+            .iter()
+            .map(|s| s["agents"].as_u64())
+            .collect::<Vec<_>>(),
+        vec![Some(10), Some(30)]
+    );
+    for s in sizes {
+        // Each size ran once through sim, consensus and recorder, and each part of
+        // the step was measured from the recording.
+        assert!(s["rtf"][0].as_f64().is_some_and(|r| r > 0.0), "{s}");
+        for part in ["sim_physics_us", "law_us", "beacons_us", "recorder_busy_us"] {
+            assert!(s[part].as_f64().is_some_and(|x| x > 0.0), "{part}: {s}");
+        }
+        assert!(
+            s["exchange_aviary_p50_ns"].as_u64().is_some_and(|x| x > 0),
+            "{s}"
+        );
+        assert!(
+            s["exchange_bare_p50_ns"].as_u64().is_some_and(|x| x > 0),
+            "{s}"
+        );
+    }
     assert_eq!(leftovers(pid), Vec::<String>::new());
     assert_eq!(peers_of(pid), Vec::<String>::new());
 }
