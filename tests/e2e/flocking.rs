@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 
 use aviary_consensus::laws::flocking_setup;
 use aviary_consensus::lyapunov;
-use aviary_interfaces::msgs::{AgentState, FlockingState};
+use aviary_interfaces::math::Vec3;
+use aviary_interfaces::msgs::{AccelerationCommand, AgentState, FlockingState};
 use aviary_interfaces::scenario::Scenario;
 
 use crate::report::check_swarm_report;
@@ -42,6 +43,42 @@ fn record(scratch: &Scratch, scenario: &Path, tag: &str) -> (Recording, String) 
     let t = out.transcript();
     assert_eq!(out.code(), Some(0), "{t}");
     (Recording::read(&path), t)
+}
+
+#[test]
+fn planar_agents_flock_into_the_goal_disc_without_leaving_their_plane() {
+    // m = 2 (`dims = 2`): Θ = [ψ] only. Every recorded state keeps z = 10 m and
+    // θ = Ω_θ = 0 exactly, every command has α_θ = 0, and the criteria hold.
+    let scratch = Scratch::new("ch8planar");
+    let scenario = shipped_scenario("ch8_n4_planar.toml");
+    let (rec, t) = record(&scratch, &scenario, "run");
+    assert!(t.contains("result: SUCCESS"), "{t}");
+    let states = rec.swarm::<AgentState>("/swarm/state");
+    assert!(states.len() > 1000, "{} swarm/state frames", states.len());
+    for (h, s) in &states {
+        for a in s {
+            assert_eq!(
+                a.position[2], 10.0,
+                "frame {}: z of agent {}",
+                h.header.frame, a.vehicle
+            );
+            assert_eq!(
+                (a.angles[0], a.angle_rates[0]),
+                (0.0, 0.0),
+                "frame {}",
+                h.header.frame
+            );
+        }
+    }
+    let commands = rec.swarm::<AccelerationCommand>("/swarm/acceleration");
+    assert!(!commands.is_empty());
+    assert!(commands
+        .iter()
+        .all(|(_, c)| c.iter().all(|c| c.angular_acceleration[0] == 0.0)));
+    let (_, last) = states.last().expect("frames");
+    assert!(last
+        .iter()
+        .all(|a| (a.position() - Vec3::new(50.0, 50.0, 10.0)).norm() <= 10.0));
 }
 
 #[test]
