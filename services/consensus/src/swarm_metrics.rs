@@ -28,17 +28,22 @@ pub struct FrameMetrics {
     pub connected: bool,
 }
 
-/// The distinct finite positions of `q` in a KD-tree (kiddo's mutable tree refuses
-/// more than 32 identical points), with the agents sharing each entry.
-struct PositionIndex {
-    tree: KdTree<f64, 3>,
+/// The distinct finite positions of a frame in a KD-tree (kiddo's mutable tree refuses
+/// more than 32 identical points), with the agents sharing each entry: agents at one
+/// position are neighbours at distance 0. Shared by the metrics here and the report's
+/// swarm figures, so both see the same neighbours.
+pub struct PositionIndex {
+    /// One entry per distinct finite position; an entry's item indexes
+    /// [`PositionIndex::at`].
+    pub tree: KdTree<f64, 3>,
     /// Agents at tree entry `e`: `agents[starts[e]..starts[e + 1]]`, ascending.
     starts: Vec<usize>,
     agents: Vec<u32>,
 }
 
 impl PositionIndex {
-    fn of(q: &[Vec3]) -> Self {
+    /// The index of positions `q` (agent `i` at `q[i]`; non-finite ones left out).
+    pub fn of(q: &[Vec3]) -> Self {
         let mut tree: KdTree<f64, 3> = KdTree::with_capacity(q.len().max(1));
         // +0.0 for −0.0: the tree compares with ==, so they are one point.
         let key = |p: &Vec3| [p.x, p.y, p.z].map(|x| if x == 0.0 { 0.0_f64 } else { x }.to_bits());
@@ -64,17 +69,17 @@ impl PositionIndex {
         }
     }
 
-    /// The agents at tree entry `e`.
-    fn at(&self, e: u64) -> &[u32] {
+    /// The agents at tree entry `e` (none for an unknown entry).
+    pub fn at(&self, e: u64) -> &[u32] {
         let e = e as usize;
         match (self.starts.get(e), self.starts.get(e + 1)) {
-            (Some(&a), Some(&b)) => &self.agents[a..b],
+            (Some(&a), Some(&b)) => self.agents.get(a..b).unwrap_or_default(),
             _ => &[],
         }
     }
 
     /// Whether two agents share a position.
-    fn has_coincident(&self) -> bool {
+    pub fn has_coincident(&self) -> bool {
         self.starts.len().saturating_sub(1) < self.agents.len()
     }
 }

@@ -11,10 +11,11 @@
 
 use std::num::NonZeroUsize;
 
+use aviary_consensus::swarm_metrics::PositionIndex;
 use aviary_consensus::Neighbours;
 use aviary_interfaces::msgs::AgentState;
 use aviary_interfaces::scenario::Scenario;
-use kiddo::{KdTree, SquaredEuclidean};
+use kiddo::SquaredEuclidean;
 
 use crate::summary::{SwarmAccumulator, SwarmSummary};
 
@@ -262,7 +263,7 @@ pub fn min_median_max(v: &mut [f64]) -> (f64, f64, f64) {
 /// Smallest inter-agent distance without the law (its range is unknown): each agent's
 /// nearest other over the KD-tree; 0 when two agents share a position.
 fn min_distance(states: &[AgentState]) -> f64 {
-    let index = PositionIndex::of(states);
+    let index = PositionIndex::of(&states.iter().map(AgentState::position).collect::<Vec<_>>());
     if index.has_coincident() {
         return 0.0;
     }
@@ -289,59 +290,6 @@ pub struct NeighbourErrors {
     pub pairs: usize,
 }
 
-/// The distinct finite positions of a frame in a KD-tree (kiddo's mutable tree refuses
-/// more than 32 identical points) with the agents at each entry, as
-/// `swarm_metrics::frame_metrics` indexes them: agents sharing a position are
-/// neighbours at distance 0.
-struct PositionIndex {
-    tree: KdTree<f64, 3>,
-    /// Agents at tree entry `e`: `agents[starts[e]..starts[e + 1]]`, ascending.
-    starts: Vec<usize>,
-    agents: Vec<u32>,
-}
-
-impl PositionIndex {
-    fn of(states: &[AgentState]) -> PositionIndex {
-        let mut tree: KdTree<f64, 3> = KdTree::with_capacity(states.len().max(1));
-        // +0.0 for −0.0: the tree compares with ==, so they are one point.
-        let key = |p: &[f64; 3]| p.map(|x| if x == 0.0 { 0.0_f64 } else { x }.to_bits());
-        let mut order: Vec<u32> = (0..states.len() as u32)
-            .filter(|&i| states[i as usize].position.iter().all(|x| x.is_finite()))
-            .collect();
-        order.sort_unstable_by_key(|&i| (key(&states[i as usize].position), i));
-        let mut starts = Vec::new();
-        let mut last = None;
-        for (k, &i) in order.iter().enumerate() {
-            let at = key(&states[i as usize].position);
-            if last != Some(at) {
-                tree.add(&at.map(f64::from_bits), starts.len() as u64);
-                starts.push(k);
-                last = Some(at);
-            }
-        }
-        starts.push(order.len());
-        PositionIndex {
-            tree,
-            starts,
-            agents: order,
-        }
-    }
-
-    /// The agents at tree entry `e`.
-    fn at(&self, e: u64) -> &[u32] {
-        let e = e as usize;
-        match (self.starts.get(e), self.starts.get(e + 1)) {
-            (Some(&a), Some(&b)) => self.agents.get(a..b).unwrap_or_default(),
-            _ => &[],
-        }
-    }
-
-    /// Whether two agents share a position.
-    fn has_coincident(&self) -> bool {
-        self.starts.len().saturating_sub(1) < self.agents.len()
-    }
-}
-
 /// The neighbour pairs of `swarm_metrics::frame_metrics` (the law's rule within
 /// `r_c`: every agent, or the `k` nearest, ties by vehicle index; agents sharing a
 /// position are neighbours at distance 0), their error sum, largest error and count.
@@ -353,7 +301,7 @@ pub fn neighbour_errors(
     d_ij: f64,
     neighbours: Neighbours,
 ) -> NeighbourErrors {
-    let index = PositionIndex::of(states);
+    let index = PositionIndex::of(&states.iter().map(AgentState::position).collect::<Vec<_>>());
     let mut out = NeighbourErrors {
         sum: 0.0,
         max: 0.0,
