@@ -82,6 +82,70 @@ fn planar_agents_flock_into_the_goal_disc_without_leaving_their_plane() {
 }
 
 #[test]
+fn a_replayed_swarm_recording_serves_its_joined_frames_to_topic_echo() {
+    // `aviary replay` publishes the recorded (joined) swarm slices; `topic echo`
+    // decodes one as the recording holds it, element for element.
+    let scratch = Scratch::new("ch8replay");
+    let scenario = shipped_scenario("ch8_n4_obstacle.toml");
+    let (rec, _) = record(&scratch, &scenario, "run");
+    let path = scratch.dir.join("run.mcap");
+    let replay = Scratch::new("ch8replay-play");
+    let mut playing = Running::spawn(
+        &[
+            "replay".as_ref(),
+            path.as_os_str(),
+            "--run".as_ref(),
+            replay.run.as_ref(),
+            "--end".as_ref(),
+            "4".as_ref(),
+        ],
+        &replay,
+    );
+    playing.wait_for_stderr("the replay start", |l| l.contains("aviary: replaying"));
+    let echo = aviary(
+        &[
+            "topic",
+            "echo",
+            "swarm/state",
+            "--run",
+            &replay.run,
+            "-n",
+            "1",
+            "--json",
+        ],
+        &replay,
+    );
+    assert_eq!(echo.code(), Some(0), "{}", echo.transcript());
+    let line = echo.stdout.lines().next().expect("one echoed frame");
+    let v: serde_json::Value = serde_json::from_str(line).expect("JSON");
+    assert_eq!(
+        (
+            v["first"].as_u64(),
+            v["count"].as_u64(),
+            v["total"].as_u64()
+        ),
+        (Some(0), Some(4), Some(4)),
+        "{line}"
+    );
+    let frame = v["header"]["frame"].as_u64().expect("frame");
+    let states = rec.swarm::<AgentState>("/swarm/state");
+    let (_, recorded) = states
+        .iter()
+        .find(|(h, _)| h.header.frame == frame)
+        .expect("the echoed frame is in the recording");
+    let echoed: Vec<f64> = v["first_elements"][0]["position"]
+        .as_array()
+        .expect("position")
+        .iter()
+        .filter_map(serde_json::Value::as_f64)
+        .collect();
+    assert_eq!(echoed, recorded[0].position.to_vec(), "{line}");
+    let out = playing.finish();
+    assert_eq!(out.code(), Some(0), "{}", out.transcript());
+    assert_nothing_left(&replay, &[], &out.transcript());
+}
+
+#[test]
 fn four_agents_flock_around_the_obstacle_into_the_goal_region() {
     let scratch = Scratch::new("ch8n4");
     let scenario = shipped_scenario("ch8_n4_obstacle.toml");
