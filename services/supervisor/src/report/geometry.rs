@@ -124,22 +124,10 @@ pub fn oblique_outlines(obstacle: &ObstacleConfig, view: &Oblique) -> Vec<Vec<(f
             half_extents,
             yaw_deg,
         } => {
-            let r = rotation_from_rpy_deg([0.0, 0.0, *yaw_deg]);
-            let c = Vec3::from(*center);
-            let mut pts = Vec::with_capacity(8);
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let local = Vec3::new(
-                            sx * half_extents[0],
-                            sy * half_extents[1],
-                            sz * half_extents[2],
-                        );
-                        let w = c + r * local;
-                        pts.push(view.project([w.x, w.y, w.z]));
-                    }
-                }
-            }
+            let pts: Vec<_> = box_corners(*center, *half_extents, *yaw_deg)
+                .iter()
+                .map(|w| view.project([w.x, w.y, w.z]))
+                .collect();
             vec![convex_hull(pts)]
         }
         ObstacleConfig::Cylinder {
@@ -214,22 +202,10 @@ pub fn outlines(obstacle: &ObstacleConfig, view: View) -> Vec<Vec<(f64, f64)>> {
             half_extents,
             yaw_deg,
         } => {
-            let r = rotation_from_rpy_deg([0.0, 0.0, *yaw_deg]);
-            let c = Vec3::from(*center);
-            let mut pts = Vec::with_capacity(8);
-            for sx in [-1.0, 1.0] {
-                for sy in [-1.0, 1.0] {
-                    for sz in [-1.0, 1.0] {
-                        let local = Vec3::new(
-                            sx * half_extents[0],
-                            sy * half_extents[1],
-                            sz * half_extents[2],
-                        );
-                        let w = c + r * local;
-                        pts.push((w[i], w[j]));
-                    }
-                }
-            }
+            let pts: Vec<_> = box_corners(*center, *half_extents, *yaw_deg)
+                .iter()
+                .map(|w| (w[i], w[j]))
+                .collect();
             vec![convex_hull(pts)]
         }
         ObstacleConfig::Ellipsoid {
@@ -321,6 +297,26 @@ pub fn convex_hull(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
         hull.pop();
     }
     hull
+}
+
+/// The eight corners of a box obstacle (centre, half extents, yaw) [m], world frame.
+fn box_corners(center: [f64; 3], half_extents: [f64; 3], yaw_deg: f64) -> Vec<Vec3> {
+    let r = rotation_from_rpy_deg([0.0, 0.0, yaw_deg]);
+    let c = Vec3::from(center);
+    let mut corners = Vec::with_capacity(8);
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0, 1.0] {
+                let local = Vec3::new(
+                    sx * half_extents[0],
+                    sy * half_extents[1],
+                    sz * half_extents[2],
+                );
+                corners.push(c + r * local);
+            }
+        }
+    }
+    corners
 }
 
 #[cfg(test)]
