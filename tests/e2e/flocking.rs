@@ -26,7 +26,7 @@ use crate::support::{
     assert_nothing_left, aviary, shipped_scenario, spawned_pids, Recording, Running, Scratch,
 };
 
-fn record(scratch: &Scratch, scenario: &Path, tag: &str) -> (Recording, String) {
+pub(crate) fn record(scratch: &Scratch, scenario: &Path, tag: &str) -> (Recording, String) {
     let path = scratch.dir.join(format!("{tag}.mcap"));
     let run = format!("{}-{tag}", scratch.run);
     let out = aviary(
@@ -259,7 +259,7 @@ fn the_lyapunov_function_does_not_rise_on_an_obstacle_free_run() {
     assert!(v_end < 0.05 * v0, "V fell only from {v0} to {v_end}");
 }
 
-fn n20(scratch: &Scratch, per_process: Option<u32>) -> PathBuf {
+pub(crate) fn n20(scratch: &Scratch, per_process: Option<u32>) -> PathBuf {
     let name = per_process.map_or("all".to_string(), |p| format!("per{p}"));
     let mut edits = vec![
         ("duration_s = 900.0", "duration_s = 40.0"),

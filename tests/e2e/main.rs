@@ -26,4 +26,5 @@ mod replay_errors;
 mod report;
 mod resim;
 mod resim_ch4;
+mod resim_swarm;
 mod two_vehicles;

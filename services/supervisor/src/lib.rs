@@ -2,6 +2,7 @@
 //! success criteria (pure), and the process group it starts and watches.
 
 pub mod attach;
+pub mod consensus_group;
 pub mod group;
 pub mod in_process;
 pub mod manifest;

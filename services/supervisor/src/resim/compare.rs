@@ -53,18 +53,9 @@ pub(super) fn compare(
             *e = (*e).max(*f);
             m
         });
-
-    // Every listed topic of every vehicle, and any other topic with something in it.
-    let mut topics: BTreeMap<(u32, OutputTopic), TopicStats> = (0..vehicles as u32)
-        .flat_map(|v| {
-            wiring
-                .outputs
-                .iter()
-                .map(move |t| ((v, *t), TopicStats::default()))
-        })
-        .collect();
+    let mut tally = Tally::new(&wiring.outputs, vehicles, tolerance, max_report);
     for (key, n) in &recorded.duplicates {
-        topics.entry(*key).or_default().duplicates = *n;
+        tally.topics.entry(*key).or_default().duplicates = *n;
     }
     let keys: BTreeSet<OutputKey> = recorded
         .outputs
@@ -73,19 +64,85 @@ pub(super) fn compare(
         .copied()
         .collect();
     let mut frames = BTreeSet::new();
-    let mut all = Vec::new();
     for key in keys {
+        let (v, _, frame) = key;
+        let after_end = end.get(&v).is_some_and(|e| frame > *e);
+        if tally.add(
+            key,
+            recorded.outputs.get(&key),
+            produced.get(&key),
+            after_end,
+        ) {
+            frames.insert((v, frame));
+        }
+    }
+    tally.frames_compared = frames.len() as u64;
+    tally.finish()
+}
+
+/// The running count of a comparison, one output pair at a time, in any order; it
+/// keeps at most about twice `max_report` divergences besides each vehicle's first.
+pub(super) struct Tally {
+    tolerance: f64,
+    max_report: usize,
+    /// Set by the caller: distinct (vehicle, frame) pairs touched.
+    pub frames_compared: u64,
+    pub topics: BTreeMap<(u32, OutputTopic), TopicStats>,
+    divergent_outputs: u64,
+    first_per_vehicle: BTreeMap<u32, Divergence>,
+    divergences: Vec<Divergence>,
+}
+
+impl Tally {
+    /// Every one of `outputs` of every vehicle starts at zero.
+    pub fn new(
+        outputs: &[OutputTopic],
+        vehicles: usize,
+        tolerance: f64,
+        max_report: usize,
+    ) -> Self {
+        Tally {
+            tolerance,
+            max_report,
+            frames_compared: 0,
+            topics: (0..vehicles as u32)
+                .flat_map(|v| {
+                    outputs
+                        .iter()
+                        .map(move |t| ((v, *t), TopicStats::default()))
+                })
+                .collect(),
+            divergent_outputs: 0,
+            first_per_vehicle: BTreeMap::new(),
+            divergences: Vec::new(),
+        }
+    }
+
+    /// One output, recorded and/or produced; a produced one of a frame after the
+    /// recording's end is counted apart. Whether it counts towards its (vehicle,
+    /// frame) pair.
+    pub fn add(
+        &mut self,
+        key: OutputKey,
+        recorded: Option<&Output>,
+        produced: Option<&Output>,
+        after_end: bool,
+    ) -> bool {
         let (v, t, frame) = key;
-        let stats = topics.entry((v, t)).or_default();
-        let kind = match (recorded.outputs.get(&key), produced.get(&key)) {
+        let stats = self.topics.entry((v, t)).or_default();
+        let (stamp_ns, kind) = match (recorded, produced) {
             (Some(r), Some(p)) => {
                 stats.compared += 1;
-                let fields =
-                    diff_fields(t.schema(), &r.bytes, &p.bytes, tolerance, &IGNORED_FIELDS);
+                let fields = diff_fields(
+                    t.schema(),
+                    &r.bytes,
+                    &p.bytes,
+                    self.tolerance,
+                    &IGNORED_FIELDS,
+                );
                 if fields.is_empty() {
                     stats.identical += 1;
-                    frames.insert((v, frame));
-                    continue;
+                    return true;
                 }
                 stats.divergent += 1;
                 (r.stamp_ns, DivergenceKind::Fields(fields))
@@ -95,38 +152,55 @@ pub(super) fn compare(
                 (r.stamp_ns, DivergenceKind::MissingInResim)
             }
             (None, Some(p)) => {
-                if end.get(&v).is_some_and(|e| frame > *e) {
+                if after_end {
                     stats.after_end += 1;
-                    continue;
+                    return false;
                 }
                 stats.extra += 1;
                 (p.stamp_ns, DivergenceKind::ExtraInResim)
             }
-            (None, None) => continue,
+            (None, None) => return false,
         };
-        frames.insert((v, frame));
-        all.push(Divergence {
+        let d = Divergence {
             vehicle: v,
             frame,
-            stamp_ns: kind.0,
+            stamp_ns,
             topic: t,
-            kind: kind.1,
-        });
+            kind,
+        };
+        self.divergent_outputs += 1;
+        match self.first_per_vehicle.get(&v) {
+            Some(f) if order(f) <= order(&d) => {}
+            _ => {
+                self.first_per_vehicle.insert(v, d.clone());
+            }
+        }
+        self.divergences.push(d);
+        if self.divergences.len() > 2 * self.max_report.max(1) {
+            self.keep_first();
+        }
+        true
     }
-    all.sort_by_key(|d| (d.frame, d.vehicle, d.topic));
-    let mut first_per_vehicle = BTreeMap::new();
-    for d in &all {
-        first_per_vehicle
-            .entry(d.vehicle)
-            .or_insert_with(|| d.clone());
+
+    /// Keeps the first `max_report` divergences in (frame, vehicle, topic) order.
+    fn keep_first(&mut self) {
+        self.divergences.sort_by_key(order);
+        self.divergences.truncate(self.max_report);
     }
-    let divergent_outputs = all.len() as u64;
-    all.truncate(max_report);
-    Comparison {
-        frames_compared: frames.len() as u64,
-        topics,
-        divergent_outputs,
-        first_per_vehicle,
-        divergences: all,
+
+    pub fn finish(mut self) -> Comparison {
+        self.keep_first();
+        Comparison {
+            frames_compared: self.frames_compared,
+            topics: self.topics,
+            divergent_outputs: self.divergent_outputs,
+            first_per_vehicle: self.first_per_vehicle,
+            divergences: self.divergences,
+        }
     }
+}
+
+/// The report order of divergences.
+fn order(d: &Divergence) -> (u64, u32, OutputTopic) {
+    (d.frame, d.vehicle, d.topic)
 }

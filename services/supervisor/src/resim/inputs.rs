@@ -1,7 +1,8 @@
 //! The vocabulary of a resim: the recorded messages it feeds a node ([`Input`], of an
 //! [`InputTopic`]) and the outputs it compares ([`OutputTopic`]), each named by its
 //! topic-table kind, never by a channel name. Which of them a given resim reads is its
-//! [`Wiring`](super::wiring::Wiring).
+//! [`Wiring`](super::wiring::Wiring). A swarm topic's output is one element of its
+//! slice, keyed by the agent it is for, as a per-vehicle output is keyed by its vehicle.
 
 use std::any::Any;
 
@@ -12,7 +13,8 @@ use aviary_interfaces::topics::{Scope, TopicKind, TABLE};
 /// An output topic a resim compares.
 ///
 /// The message topics are every per-vehicle row the planning and control roles publish
-/// (in table order); the planning role's events on `/v<i>/events` are split by kind.
+/// and every swarm row the consensus role publishes (in table order); the planning
+/// role's events on `/v<i>/events` are split by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[non_exhaustive]
 pub enum OutputTopic {
@@ -32,6 +34,12 @@ pub enum OutputTopic {
     ModeSwitch,
     /// `FAULT` events from planning on `/v<i>/events`.
     Fault,
+    /// One agent's element of `swarm/beacon` (consensus).
+    Beacon,
+    /// One agent's element of `swarm/flocking` (consensus, the ch8 law's record).
+    Flocking,
+    /// One agent's element of `swarm/acceleration` (consensus).
+    Acceleration,
 }
 
 impl OutputTopic {
@@ -44,6 +52,9 @@ impl OutputTopic {
             TopicKind::Steering => OutputTopic::Steering,
             TopicKind::PlanarSteering => OutputTopic::PlanarSteering,
             TopicKind::Velocity => OutputTopic::Velocity,
+            TopicKind::Beacon => OutputTopic::Beacon,
+            TopicKind::Flocking => OutputTopic::Flocking,
+            TopicKind::Acceleration => OutputTopic::Acceleration,
             _ => return None,
         })
     }
@@ -58,12 +69,23 @@ impl OutputTopic {
             OutputTopic::PlanarSteering => TopicKind::PlanarSteering,
             OutputTopic::Velocity => TopicKind::Velocity,
             OutputTopic::ModeSwitch | OutputTopic::Fault => TopicKind::Events,
+            OutputTopic::Beacon => TopicKind::Beacon,
+            OutputTopic::Flocking => TopicKind::Flocking,
+            OutputTopic::Acceleration => TopicKind::Acceleration,
         }
     }
 
-    /// Recording channel of vehicle `v`.
+    /// A swarm topic: one slice per frame, an output per agent.
+    pub fn is_swarm(self) -> bool {
+        self.kind().spec().scope == Scope::Swarm
+    }
+
+    /// Recording channel of vehicle `v` (a swarm topic's one channel serves every agent).
     pub fn channel(self, v: u32) -> String {
-        vehicle_channel(self.kind(), v)
+        match self.is_swarm() {
+            true => format!("/{}", self.kind().spec().pattern),
+            false => vehicle_channel(self.kind(), v),
+        }
     }
 
     /// Channel plus what of it is compared (for the report).
@@ -71,11 +93,20 @@ impl OutputTopic {
         match self {
             OutputTopic::ModeSwitch => format!("{} (planning mode switches)", self.channel(v)),
             OutputTopic::Fault => format!("{} (planning faults)", self.channel(v)),
+            t if t.is_swarm() => format!("{} (agent {v})", t.channel(v)),
             t => t.channel(v),
         }
     }
 
-    /// Schema of the compared message.
+    /// Who output `v` of this topic is for: `vehicle 2` or, on a swarm topic, `agent 2`.
+    pub fn subject(self, v: u32) -> String {
+        match self.is_swarm() {
+            true => format!("agent {v}"),
+            false => format!("vehicle {v}"),
+        }
+    }
+
+    /// Schema of the compared message (a swarm topic's element).
     pub(super) fn schema(self) -> &'static MessageSchema {
         self.kind().schema()
     }
@@ -173,6 +204,29 @@ mod tests {
             "/v2/events (planning mode switches)"
         );
         assert_eq!(OutputTopic::Fault.label(0), "/v0/events (planning faults)");
+    }
+
+    #[test]
+    fn every_swarm_row_of_consensus_with_elements_is_an_output_topic() {
+        for spec in TABLE.iter().filter(|s| s.scope == Scope::Swarm) {
+            let output = spec.role() == Some(Role::Consensus) && spec.slice.is_some();
+            match OutputTopic::of_kind(spec.kind) {
+                Some(t) => {
+                    assert!(output, "{:?} is not a consensus slice", spec.kind);
+                    assert!(t.is_swarm());
+                    assert_eq!(t.schema().type_name, spec.type_name());
+                    assert_eq!(t.channel(7), format!("/{}", spec.pattern));
+                }
+                None => assert!(!output, "{:?} has no OutputTopic", spec.kind),
+            }
+        }
+        assert_eq!(
+            OutputTopic::Acceleration.label(12),
+            "/swarm/acceleration (agent 12)"
+        );
+        assert_eq!(OutputTopic::Acceleration.subject(12), "agent 12");
+        assert_eq!(OutputTopic::Command.subject(1), "vehicle 1");
+        assert!(!OutputTopic::Command.is_swarm());
     }
 
     #[test]

@@ -5,9 +5,11 @@
 //! ```text
 //! recording ──scenario_toml (+ --set overrides)──▶ StrategyNode<S> / ControlNode
 //!     │  planning: /v<i>/state + S's observation     (log-time order)  ──▶ node
-//!     │  control:  /v<i>/state + /v<i>/reference
+//!     │  control:  /v<i>/state + /v<i>/reference                         / ConsensusGroup
+//!     │  consensus: swarm/state                      (file order, streamed)
 //!     └─ planning: S's command, diagnostic, mode switches, faults
 //!        control:  /v<i>/command                               ◀──diff── outputs
+//!        consensus: each agent's swarm/beacon, swarm/flocking, swarm/acceleration
 //! ```
 //!
 //! The planning strategy `S` is the scenario's `[strategy] kind`, looked up in the
@@ -15,6 +17,10 @@
 //! (obstacles → steering + avoidance state) today, any strategy registered later
 //! without a change here as long as its messages are ones resim feeds and compares
 //! ([`OutputTopic`]; otherwise a [`ResimError::Unsupported`] names what is missing).
+//!
+//! A swarm run's agents are driven by the consensus role alone: `--service consensus`
+//! re-runs every consensus process of the scenario ([`ConsensusGroup`]) and compares
+//! each agent's element of the swarm topics as one output (`swarm_compare`).
 //!
 //! Outputs are matched by (vehicle, topic, frame); `header.seq` (filled by the bus) is
 //! ignored, every other leaf field is compared — bit for bit at `--tolerance 0`. The
@@ -31,7 +37,8 @@
 //!   replayed_node.rs    ReplayNode: a pure node run over the inputs in playing order;
 //!                       the control node
 //!   strategy_replay.rs  StrategyReplay<S>: the planning node of any Strategy
-//!   compare.rs          outputs matched by (vehicle, topic, frame) and diffed
+//!   compare.rs          outputs matched by (vehicle, topic, frame) and diffed (Tally)
+//!   swarm_compare.rs    the consensus resim, streamed: frames compared once whole
 //!   field_diff.rs       leaf-by-leaf diff of two messages from their schema
 //!   report.rs           ResimReport, Divergence, TopicStats and the printed report
 //! ```
@@ -53,10 +60,13 @@ mod recorded;
 mod replayed_node;
 mod report;
 mod strategy_replay;
+mod swarm_compare;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
 mod tests_ch4;
+#[cfg(test)]
+mod tests_swarm;
 mod wiring;
 
 pub use field_diff::{diff_fields, FieldDiff, FieldValue};
@@ -64,7 +74,9 @@ pub use inputs::OutputTopic;
 pub use overrides::{apply_overrides, OverrideError, SetOverride};
 pub use report::{Divergence, DivergenceKind, ResimReport, TopicStats};
 
+use crate::consensus_group::{ConsensusGroup, ConsensusGroupError};
 use crate::recording::{RecordingFile, RUN_METADATA};
+use compare::Comparison;
 use replayed_node::{ControlReplay, ReplayNode};
 use strategy_replay::StrategyReplay;
 
@@ -81,6 +93,9 @@ pub enum ResimService {
     Planning,
     /// The tracking controller: state + reference → attitude-thrust command.
     Control,
+    /// Every consensus process of a swarm run: `swarm/state` → each agent's beacon,
+    /// law record (`swarm/flocking`) and `(a, α)` (`swarm/acceleration`).
+    Consensus,
 }
 
 impl fmt::Display for ResimService {
@@ -88,6 +103,7 @@ impl fmt::Display for ResimService {
         f.write_str(match self {
             ResimService::Planning => "planning",
             ResimService::Control => "control",
+            ResimService::Consensus => "consensus",
         })
     }
 }
@@ -226,6 +242,29 @@ pub enum ResimError {
     ControlNode(#[from] ControlNodeError),
     #[error("control step: {0}")]
     ControlStep(#[from] aviary_control::node::UnknownVehicle),
+    #[error(
+        "the scenario is a swarm run ({agents} agents): its agents are driven by the consensus \
+         role, resim it with `--service consensus`"
+    )]
+    SwarmRun { agents: usize },
+    #[error("recording {path}: `{channel}` at frame {frame}: {detail}")]
+    SwarmSlice {
+        path: PathBuf,
+        channel: String,
+        frame: u64,
+        detail: String,
+    },
+    #[error(
+        "recording {path}: `{channel}` has an element of frame {frame} written after that \
+         frame was compared (later than the recorder's lag bound allows)"
+    )]
+    LateOutput {
+        path: PathBuf,
+        channel: String,
+        frame: u64,
+    },
+    #[error(transparent)]
+    Consensus(#[from] ConsensusGroupError),
 }
 
 /// Re-runs `args.service` against the recording `args.file` and compares its outputs
@@ -256,6 +295,11 @@ pub fn resim(args: &ResimArgs) -> Result<ResimReport, ResimError> {
         ),
     };
     let scenario = apply_overrides(&text, &origin, &args.set)?;
+    if scenario.is_swarm() && args.service != ResimService::Consensus {
+        return Err(ResimError::SwarmRun {
+            agents: scenario.vehicles.len(),
+        });
+    }
     let session = Session {
         args,
         file: &file,
@@ -267,6 +311,7 @@ pub fn resim(args: &ResimArgs) -> Result<ResimReport, ResimError> {
             strategies::visit(&scenario, session).map_err(PlanningNodeError::from)?
         }
         ResimService::Control => session.run(ControlReplay::new(&scenario)?),
+        ResimService::Consensus => session.run_consensus(ConsensusGroup::new(&scenario)?),
     }
 }
 
@@ -289,6 +334,31 @@ impl StrategyVisitor for Session<'_> {
 }
 
 impl Session<'_> {
+    /// Streams the recording through the consensus processes and compares
+    /// (`swarm_compare`).
+    fn run_consensus(self, mut group: ConsensusGroup) -> Result<ResimReport, ResimError> {
+        let sc = self.scenario;
+        // The recorder's lag bound and a few consensus steps, in frames.
+        let window = sc.lockstep.max_lag_frames + 4 * sc.period_frames(sc.rates.planning_hz) + 64;
+        let args = self.args;
+        let s = swarm_compare::compare_swarm(
+            self.file,
+            &mut group,
+            window,
+            args.tolerance,
+            args.max_report,
+        )?;
+        let processes = group.processes();
+        Ok(self.report(
+            Some(format!(
+                "{}, {processes} consensus process(es)",
+                sc.strategy.kind
+            )),
+            s.inputs,
+            s.comparison,
+        ))
+    }
+
     /// Reads what `node` is fed and compares, runs it, compares.
     fn run<N: ReplayNode>(self, mut node: N) -> Result<ResimReport, ResimError> {
         let (args, file) = (self.args, self.file);
@@ -303,22 +373,29 @@ impl Session<'_> {
             args.tolerance,
             args.max_report,
         );
-        Ok(ResimReport {
+        let strategy =
+            (args.service == ResimService::Planning).then(|| self.scenario.strategy.kind.clone());
+        Ok(self.report(strategy, recorded.inputs.len() as u64, c))
+    }
+
+    /// The report of a comparison `c` of `inputs` messages fed.
+    fn report(self, strategy: Option<String>, inputs: u64, c: Comparison) -> ResimReport {
+        let (args, file) = (self.args, self.file);
+        ResimReport {
             file: file.path.clone(),
             service: args.service,
-            strategy: (args.service == ResimService::Planning)
-                .then(|| self.scenario.strategy.kind.clone()),
+            strategy,
             run: file.meta.get("run").cloned(),
             seed: file.meta.get("seed").cloned(),
             scenario_origin: self.origin,
             overrides: args.set.iter().map(|o| o.to_string()).collect(),
             tolerance: args.tolerance,
-            inputs: recorded.inputs.len() as u64,
+            inputs,
             frames_compared: c.frames_compared,
             topics: c.topics,
             divergent_outputs: c.divergent_outputs,
             first_per_vehicle: c.first_per_vehicle,
             divergences: c.divergences,
-        })
+        }
     }
 }

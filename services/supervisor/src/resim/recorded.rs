@@ -181,7 +181,7 @@ fn decode<T: PlainOldDataWithoutPadding + Schema>(
 }
 
 /// A channel check failure, worded as a resim's.
-fn channel_error(path: &Path, e: ChannelCheckError) -> ResimError {
+pub(super) fn channel_error(path: &Path, e: ChannelCheckError) -> ResimError {
     let path = path.to_path_buf();
     match e {
         ChannelCheckError::NoMetadata { channel, key } => {

@@ -138,10 +138,10 @@ impl fmt::Display for ResimReport {
             )?,
             Some(d) => writeln!(
                 f,
-                "first divergence at frame {} (t = {:.3} s), vehicle {}, topic {}: {}",
+                "first divergence at frame {} (t = {:.3} s), {}, topic {}: {}",
                 d.frame,
                 d.time_s(),
-                d.vehicle,
+                d.topic.subject(d.vehicle),
                 d.topic.channel(d.vehicle),
                 d.summary()
             )?,
@@ -172,16 +172,11 @@ impl fmt::Display for ResimReport {
         for o in &self.overrides {
             writeln!(f, "  --set {o}")?;
         }
-        for ((v, t), s) in &self.topics {
+        for (label, s) in self.topic_lines() {
             write!(
                 f,
-                "  {}: {} compared, {} identical, {} divergent, {} missing, {} extra",
-                t.label(*v),
-                s.compared,
-                s.identical,
-                s.divergent,
-                s.missing,
-                s.extra
+                "  {label}: {} compared, {} identical, {} divergent, {} missing, {} extra",
+                s.compared, s.identical, s.divergent, s.missing, s.extra
             )?;
             if s.after_end > 0 {
                 write!(f, ", {} after the recording's end", s.after_end)?;
@@ -205,17 +200,23 @@ impl fmt::Display for ResimReport {
             .iter()
             .map(|d| (d.frame, d.vehicle, d.topic))
             .collect();
-        let extra_firsts = self
+        let extra_firsts: Vec<&Divergence> = self
             .first_per_vehicle
             .values()
-            .filter(|d| !listed.contains(&(d.frame, d.vehicle, d.topic)));
-        for d in extra_firsts.chain(&self.divergences) {
+            .filter(|d| !listed.contains(&(d.frame, d.vehicle, d.topic)))
+            .collect();
+        let shown = extra_firsts.len().min(MAX_EXTRA_FIRSTS);
+        for d in extra_firsts[..shown]
+            .iter()
+            .copied()
+            .chain(&self.divergences)
+        {
             writeln!(
                 f,
-                "  frame {} (t = {:.3} s), vehicle {}, {}:",
+                "  frame {} (t = {:.3} s), {}, {}:",
                 d.frame,
                 d.time_s(),
-                d.vehicle,
+                d.topic.subject(d.vehicle),
                 d.topic.label(d.vehicle)
             )?;
             match &d.kind {
@@ -227,7 +228,44 @@ impl fmt::Display for ResimReport {
                 _ => writeln!(f, "    {}", d.summary())?,
             }
         }
+        if shown < extra_firsts.len() {
+            writeln!(
+                f,
+                "  ... and the first divergence of {} more vehicle(s) or agent(s)",
+                extra_firsts.len() - shown
+            )?;
+        }
         Ok(())
+    }
+}
+
+/// Most first divergences of vehicles (agents) beyond the listed ones printed.
+const MAX_EXTRA_FIRSTS: usize = 20;
+
+impl ResimReport {
+    /// One line per (vehicle, topic); a swarm topic's agents summed on one line.
+    fn topic_lines(&self) -> Vec<(String, TopicStats)> {
+        let mut lines: Vec<(String, TopicStats)> = Vec::new();
+        let mut swarm: BTreeMap<OutputTopic, (u32, TopicStats)> = BTreeMap::new();
+        for ((v, t), s) in &self.topics {
+            if !t.is_swarm() {
+                lines.push((t.label(*v), *s));
+                continue;
+            }
+            let (agents, sum) = swarm.entry(*t).or_default();
+            *agents += 1;
+            sum.compared += s.compared;
+            sum.identical += s.identical;
+            sum.divergent += s.divergent;
+            sum.missing += s.missing;
+            sum.extra += s.extra;
+            sum.after_end += s.after_end;
+            sum.duplicates += s.duplicates;
+        }
+        for (t, (agents, sum)) in swarm {
+            lines.push((format!("{} ({agents} agents)", t.channel(0)), sum));
+        }
+        lines
     }
 }
 
