@@ -8,15 +8,23 @@
 //! quadrotor run (with control). So a test written against the runner holds for the
 //! processes (STYLE §10).
 //!
+//! The same holds for a swarm run (the ch. 8 n = 4 case: sim → every consensus process
+//! → sim): every agent's element of `swarm/state`, `swarm/beacon`, `swarm/flocking`
+//! and `swarm/acceleration`, and every agent's event on `/events`.
+//!
 //! Property: on ten more random-T_i seeds (6–15; the process tests fly 1–5) the ch. 4
 //! single-ellipsoid course, in-process, reaches G, keeps the exact clearance ≥ d₀ −
 //! 0.1 m while avoiding and above `d_safe` throughout.
 
 use std::collections::BTreeMap;
 
-use aviary_interfaces::msgs::{AvoidanceState, State, MODE_OBSTACLE_AVOIDANCE};
+use aviary_interfaces::msgs::{
+    AccelerationCommand, AgentState, AvoidanceState, Beacon, Event, FlockingState, State,
+    MODE_OBSTACLE_AVOIDANCE,
+};
 use aviary_interfaces::scenario::Scenario;
 use aviary_interfaces::topics::{parse_spec, TopicKind};
+use aviary_interfaces::zero_copy::{as_bytes, PlainOldDataWithoutPadding};
 use aviary_supervisor::in_process::{InProcessGroup, Trace};
 
 use crate::support::{
@@ -124,6 +132,74 @@ fn in_process_ch4_run_publishes_what_the_processes_record() {
 #[test]
 fn in_process_ch5_run_publishes_what_the_processes_record() {
     assert_same_as_processes("default.toml", "inproc-ch5");
+}
+
+/// The swarm rows compared, one stream per agent (events: from `/events`).
+const SWARM: [TopicKind; 5] = [
+    TopicKind::SwarmState,
+    TopicKind::Beacon,
+    TopicKind::Flocking,
+    TopicKind::Acceleration,
+    TopicKind::Events,
+];
+
+/// Per (row, agent), the recorded elements of each swarm slice and the agents' events.
+fn recorded_swarm_streams(rec: &Recording) -> Streams {
+    fn add<E: PlainOldDataWithoutPadding>(out: &mut Streams, rec: &Recording, kind: TopicKind) {
+        for (h, elements) in rec.swarm::<E>(&format!("/{}", kind.spec().pattern)) {
+            for (k, e) in elements.iter().enumerate() {
+                out.entry((kind, h.first + k as u32))
+                    .or_default()
+                    .push(as_bytes(e).to_vec());
+            }
+        }
+    }
+    let mut out = Streams::new();
+    add::<AgentState>(&mut out, rec, TopicKind::SwarmState);
+    add::<Beacon>(&mut out, rec, TopicKind::Beacon);
+    add::<FlockingState>(&mut out, rec, TopicKind::Flocking);
+    add::<AccelerationCommand>(&mut out, rec, TopicKind::Acceleration);
+    for e in rec.decode::<Event>("/events") {
+        out.entry((TopicKind::Events, e.header.vehicle))
+            .or_default()
+            .push(without_seq(as_bytes(&e).to_vec()));
+    }
+    sorted_events(out)
+}
+
+#[test]
+fn in_process_swarm_run_publishes_what_the_consensus_processes_record() {
+    let file = "ch8_n4_obstacle.toml";
+    let scratch = Scratch::new("inproc-ch8");
+    let out = run(&shipped_scenario(file), &scratch);
+    let t = out.transcript();
+    assert_eq!(out.code(), Some(0), "{file} must succeed\n{t}");
+    assert_nothing_left(&scratch, &spawned_pids(&out.stderr), &t);
+    let recorded = recorded_swarm_streams(&Recording::read(&scratch.record));
+    let scenario = Scenario::from_file(shipped_scenario(file)).expect("shipped scenario");
+    let trace = in_process(&scenario);
+    let mut traced = Streams::new();
+    for m in trace.messages.iter().filter(|m| SWARM.contains(&m.kind)) {
+        let bytes = match m.kind {
+            TopicKind::Events => without_seq(m.bytes.clone()),
+            _ => m.bytes.clone(),
+        };
+        traced.entry((m.kind, m.vehicle)).or_default().push(bytes);
+    }
+    let traced = sorted_events(traced);
+    let keys = |s: &Streams| s.keys().copied().collect::<Vec<_>>();
+    assert_eq!(keys(&recorded), keys(&traced), "{file}: the same streams");
+    for (key, rec) in &recorded {
+        let tr = &traced[key];
+        assert_eq!(rec.len(), tr.len(), "{file} {key:?}: element counts");
+        if let Some(i) = rec.iter().zip(tr).position(|(a, b)| a != b) {
+            panic!("{file} {key:?}: element #{i} differs from the recording");
+        }
+    }
+    // Four agents, each with its state, beacon, law record and command streams (and
+    // its goal event) over a whole run.
+    assert!(recorded.len() >= 16, "{:?}", keys(&recorded));
+    assert!(recorded[&(TopicKind::Acceleration, 3)].len() > 1000);
 }
 
 #[test]

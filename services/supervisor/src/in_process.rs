@@ -1,26 +1,31 @@
 //! The in-process runner: a scenario's whole process group — sim, sensing, planning and
-//! (for quadrotors) control — stepped frame by frame in one thread, through the same pure
-//! nodes the processes run, with no shared memory and no processes. It keeps the
-//! lockstep's order of frame k: the sim publishes the states and clouds due at k,
-//! sensing answers each cloud, planning each planning frame, control each control
-//! frame, the sim applies the newest command and integrates k → k+1. Golden and property
-//! tests use it (`tests/e2e/in_process.rs` proves its messages equal a real run's
-//! recording, header `seq` aside); it needs no run namespace.
+//! (for quadrotors) control, or for a swarm run sim and consensus — stepped frame by
+//! frame in one thread, through the same pure nodes the processes run, with no shared
+//! memory and no processes. It keeps the lockstep's order of frame k: the sim publishes
+//! the states and clouds due at k, sensing answers each cloud, planning each planning
+//! frame, control each control frame (a swarm run: every consensus process each
+//! consensus frame), the sim applies the newest command and integrates k → k+1. Golden
+//! and property tests use it (`tests/e2e/in_process.rs` proves its messages equal a
+//! real run's recording, header `seq` aside); it needs no run namespace.
 //!
 //! ```text
 //! Sim ──State, cloud──▶ SensingNode ──Perception/Obstacles──▶ StrategyNode<S>
 //!  ▲                                                               │ command
 //!  └──────── apply (AttitudeThrust ◀─ ControlNode ◀─ reference) ◀──┘ (or directly)
+//!
+//! Sim ──swarm/state──▶ ConsensusGroup (beacons → join → law) ──swarm/acceleration──▶ Sim
 //! ```
 //!
 //! Every message goes into a [`Trace`] as its topic row, vehicle, frame and bytes (`seq`
-//! 0), so a test reads it as it would read a recording.
+//! 0), so a test reads it as it would read a recording; a swarm slice goes in as one
+//! message per element, under the agent it is for.
 
 use std::any::Any;
 
 use aviary_control::node::{ControlNode, ControlNodeError};
 use aviary_interfaces::msgs::{
-    frame_id, quat_to_array, CloudHeader, Event, Header, Stamped, State, TrajectoryReference,
+    frame_id, quat_to_array, AgentState, CloudHeader, Event, Header, Stamped, State, SwarmHeader,
+    TrajectoryReference, RUN_LEVEL,
 };
 use aviary_interfaces::roles::Role;
 use aviary_interfaces::scenario::{Scenario, ScenarioError};
@@ -33,6 +38,9 @@ use aviary_sensing::{SensingNode, SensingOutput};
 use aviary_sim::frame_events::{after_step, start_contacts, VehicleEvent};
 use aviary_sim::run_end::RunEnd;
 use aviary_sim::scene::{Sim, SimBuildError};
+use aviary_sim::vehicle::SimVehicle;
+
+use crate::consensus_group::{ConsensusGroup, ConsensusGroupError};
 use aviary_sim::sensors::cloud_shape;
 
 /// Why the in-process group could not be built or stepped.
@@ -51,6 +59,9 @@ pub enum InProcessError {
     /// A node was handed a vehicle it does not have.
     #[error(transparent)]
     UnknownVehicle(#[from] UnknownVehicle),
+    /// The consensus processes of a swarm run.
+    #[error(transparent)]
+    Consensus(#[from] ConsensusGroupError),
     /// A step failed (the strategy's error, a rejected command, a non-finite state).
     #[error("frame {frame}: {detail}")]
     Step {
@@ -92,6 +103,23 @@ impl Trace {
             frame: h.frame,
             bytes: as_bytes(msg).to_vec(),
         });
+    }
+
+    /// One message per element of each swarm part, under its agent.
+    fn push_parts<E: PlainOldDataWithoutPadding>(
+        &mut self,
+        kind: TopicKind,
+        parts: &[(SwarmHeader, Vec<E>)],
+    ) {
+        for (h, elements) in parts {
+            self.messages
+                .extend(elements.iter().enumerate().map(|(k, e)| TracedMessage {
+                    kind,
+                    vehicle: h.first + k as u32,
+                    frame: h.header.frame,
+                    bytes: as_bytes(e).to_vec(),
+                }));
+        }
     }
 
     /// The messages of `kind` and `vehicle`, decoded.
@@ -187,11 +215,15 @@ impl StrategyVisitor for Build<'_> {
 /// A scenario's process group in one thread (module doc).
 pub struct InProcessGroup {
     sim: Sim,
-    sensing: SensingNode,
-    planning: Box<dyn PlanningRole>,
+    sensing: Option<SensingNode>,
+    planning: Option<Box<dyn PlanningRole>>,
     control: Option<ControlNode>,
+    consensus: Option<ConsensusGroup>,
+    /// `swarm.proximity_range` (swarm runs).
+    proximity_range: f64,
     end: RunEnd,
-    goal_tolerance: f64,
+    /// Per vehicle, its goal region's radius.
+    goal_tolerance: Vec<f64>,
     dt: f64,
     frame: u64,
     points: Vec<[f32; 3]>,
@@ -209,10 +241,21 @@ impl InProcessGroup {
         })?;
         let topics = Topics::new(&run, scenario);
         let mut sim = Sim::new(scenario)?;
-        let planning = strategies::visit(scenario, Build(scenario, &topics))??;
+        let planning = match topics.publishes(Role::Planning) {
+            true => Some(strategies::visit(scenario, Build(scenario, &topics))??),
+            false => None,
+        };
         let control = topics
             .publishes(Role::Control)
             .then(|| ControlNode::new(scenario))
+            .transpose()?;
+        let sensing = topics
+            .publishes(Role::Sensing)
+            .then(|| SensingNode::new(scenario))
+            .transpose()?;
+        let consensus = scenario
+            .is_swarm()
+            .then(|| ConsensusGroup::new(scenario))
             .transpose()?;
         let end = RunEnd::new(
             sim.schedule.final_frame,
@@ -221,12 +264,16 @@ impl InProcessGroup {
         let mut trace = Trace::default();
         trace_events(&mut trace, &start_contacts(&mut sim.vehicles, &sim.world));
         Ok(InProcessGroup {
-            sensing: SensingNode::new(scenario)?,
+            goal_tolerance: (0..sim.vehicles.len())
+                .map(|v| scenario.goal_tolerance(v))
+                .collect(),
+            sensing,
             sim,
             planning,
             control,
+            consensus,
+            proximity_range: scenario.proximity_range(),
             end,
-            goal_tolerance: scenario.success.goal_tolerance,
             dt: scenario.dt(),
             frame: 0,
             points: Vec::with_capacity(scenario.max_cloud_points()),
@@ -277,7 +324,7 @@ impl InProcessGroup {
             &mut self.sim.contacts,
             self.frame,
             stamp,
-            &|_| self.goal_tolerance,
+            &|v| self.goal_tolerance.get(v).copied().unwrap_or(0.0),
         );
         if found.goal_reached {
             self.end.goal_reached(self.frame);
@@ -299,6 +346,23 @@ impl InProcessGroup {
     fn publish_and_answer(&mut self, frame: u64) -> Result<(), InProcessError> {
         let schedule = &self.sim.schedule;
         let stamp = schedule.stamp_ns(frame);
+        if let Some(group) = self.consensus.as_mut() {
+            if !Schedule::due(schedule.state_period, frame) {
+                return Ok(());
+            }
+            return swarm_frame(
+                group,
+                &mut self.sim.vehicles,
+                &mut self.trace,
+                self.proximity_range,
+                frame,
+                stamp,
+            );
+        }
+        let (Some(sensing), Some(planning)) = (self.sensing.as_mut(), self.planning.as_mut())
+        else {
+            return Ok(());
+        };
         let mut states = Vec::new();
         if Schedule::due(schedule.state_period, frame) {
             for v in &self.sim.vehicles {
@@ -308,8 +372,8 @@ impl InProcessGroup {
             }
         }
         for (i, s) in states.iter().enumerate() {
-            self.sensing.push_state(i, *s)?;
-            self.planning.push_state(i, *s)?;
+            sensing.push_state(i, *s)?;
+            planning.push_state(i, *s)?;
             if let Some(c) = self.control.as_mut() {
                 c.push_state(i, *s)?;
             }
@@ -330,15 +394,15 @@ impl InProcessGroup {
                     height,
                     range_max,
                 };
-                let out = self.sensing.process(i, &cloud, &self.points)?;
+                let out = sensing.process(i, &cloud, &self.points)?;
                 if let Some(o) = &out.obstacles {
                     self.trace.push(TopicKind::Obstacles, o);
                 }
                 self.trace.push(TopicKind::Perception, &out.perception);
-                self.planning.push_sensing(i, &out)?;
+                planning.push_sensing(i, &out)?;
             }
             let fail = |detail: String| InProcessError::Step { frame, detail };
-            for cmd in self.planning.drain(i, &mut self.trace).map_err(fail)? {
+            for cmd in planning.drain(i, &mut self.trace).map_err(fail)? {
                 match (
                     self.control.as_mut(),
                     cmd.downcast_ref::<TrajectoryReference>(),
@@ -369,6 +433,43 @@ impl InProcessGroup {
         }
         Ok(())
     }
+}
+
+/// A swarm run's frame: every agent's state in one slice, every consensus process's
+/// answer to it, and each agent's command applied.
+fn swarm_frame(
+    group: &mut ConsensusGroup,
+    vehicles: &mut [SimVehicle],
+    trace: &mut Trace,
+    proximity_range: f64,
+    frame: u64,
+    stamp: u64,
+) -> Result<(), InProcessError> {
+    let n = vehicles.len() as u32;
+    let header = SwarmHeader::part(Header::new(RUN_LEVEL, frame, stamp, 0), 0, n, n);
+    let states: Vec<AgentState> = vehicles
+        .iter()
+        .map(|v| v.agent_state(proximity_range))
+        .collect();
+    trace.push_parts(TopicKind::SwarmState, &[(header, states.clone())]);
+    let step = group.on_states(&header, &states)?;
+    trace.push_parts(TopicKind::Beacon, &step.beacons);
+    trace.push_parts(TopicKind::Flocking, &step.records);
+    trace.push_parts(TopicKind::Acceleration, &step.commands);
+    for (h, commands) in &step.commands {
+        for (k, c) in commands.iter().enumerate() {
+            let agent = h.first as usize + k;
+            let v = vehicles.get_mut(agent).ok_or(InProcessError::Step {
+                frame,
+                detail: format!("a command for agent {agent} of {n}"),
+            })?;
+            v.apply_command(c).map_err(|e| InProcessError::Step {
+                frame,
+                detail: format!("rejected command of agent {agent}: {e}"),
+            })?;
+        }
+    }
+    Ok(())
 }
 
 fn trace_events(trace: &mut Trace, events: &[VehicleEvent]) {
