@@ -133,6 +133,11 @@ impl Tally {
         let (stamp_ns, kind) = match (recorded, produced) {
             (Some(r), Some(p)) => {
                 stats.compared += 1;
+                // Equal bytes have no differing field (the leaf walk is the cost).
+                if r.bytes == p.bytes {
+                    stats.identical += 1;
+                    return true;
+                }
                 let fields = diff_fields(
                     t.schema(),
                     &r.bytes,
