@@ -172,3 +172,37 @@ fn no_foxglove_leaves_exactly_the_raw_channels_with_identical_payloads() {
         }
     }
 }
+
+#[test]
+fn a_swarm_run_with_states_between_consensus_frames_draws_every_state_frame() {
+    // States at 20 Hz, consensus at 10 Hz: every other state frame waits in the
+    // converter for the next beacons. The run ends at frame 2008, so the last state
+    // frame (2005) never gets them; the recorder writes what still waits when the run
+    // ends, so `/foxglove/swarm` has one scene per `/swarm/state` frame
+    // (check_foxglove.py checks each against its raw frame). Without that flush the
+    // last scene is missing.
+    let scratch = Scratch::new("foxglove-swarm");
+    let scenario = scratch.scenario_variant(
+        &shipped_scenario("ch8_n4_obstacle.toml"),
+        "n4-20hz",
+        &[
+            ("state_hz = 10.0", "state_hz = 20.0"),
+            ("duration_s = 900.0", "duration_s = 20.08"),
+            ("goal_reached = true", "goal_reached = false"),
+            ("max_mission_time_s = 900.0", "max_mission_time_s = 20.0"),
+            ("formation_tolerance = 0.5", "formation_tolerance = 100.0"),
+            ("velocity_tolerance = 0.05", "velocity_tolerance = 100.0"),
+            ("in_goal_at_end = true", "in_goal_at_end = false"),
+        ],
+    );
+    let path = record(&scratch, &scenario, "n4", &[]);
+    let counts = Recording::read(&path).counts();
+    let states = counts.get("/swarm/state").copied().unwrap_or(0);
+    assert!(states > 300, "{counts:?}");
+    assert_eq!(
+        counts.get("/foxglove/swarm").copied().unwrap_or(0),
+        states,
+        "one scene per state frame: {counts:?}"
+    );
+    check_with_python(&path);
+}

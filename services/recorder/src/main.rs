@@ -100,6 +100,17 @@ impl Foxglove {
         })
     }
 
+    /// Writes what the converter still holds for a later message (the swarm frames
+    /// whose beacons never came): once, after the last message.
+    fn finish(&mut self, mcap: &mut McapRecorder) -> Result<(), RecorderError> {
+        let Foxglove {
+            conv,
+            channels,
+            seq,
+        } = self;
+        conv.finish(&mut |ch, t, data| write_fox(mcap, channels, seq, ch, t, data))
+    }
+
     fn cloud(
         &mut self,
         mcap: &mut McapRecorder,
@@ -511,6 +522,10 @@ fn run() -> Result<()> {
             "recorder",
             &format!("{e:#}"),
         ));
+    }
+    if let Some(fox) = &mut sink.fox {
+        fox.finish(&mut sink.mcap)
+            .context("writing the last Foxglove frames")?;
     }
     let (messages, bytes) = (sink.mcap.messages(), sink.mcap.bytes());
     let busy = loop_start.elapsed().saturating_sub(waited);
