@@ -1,7 +1,14 @@
 //! Blocking on several listeners at once (iceoryx2 WaitSet), with a timeout and the
 //! termination request iceoryx2 turns SIGINT/SIGTERM into.
+//!
+//! Only SIGINT and SIGTERM end a wait as [`WaitOutcome::Terminate`]. Any other signal
+//! that interrupts the underlying `epoll_wait` (EINTR: `SIGCONT` after a stop — Ctrl-Z
+//! then `fg`, `kill -STOP`/`-CONT` —, a tracer or debugger attaching, a signal with a
+//! handler) makes iceoryx2 return `WaitSetRunResult::Interrupt`; the wait then resumes
+//! for what is left of its timeout. A SIGINT/SIGTERM that caused the interruption is
+//! seen by the resumed wait, which checks iceoryx2's termination flag first.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::{WaitSetGuard, WaitSetRunResult};
@@ -67,24 +74,31 @@ impl<'a> Waiter<'a> {
         mut on_event: impl FnMut(usize, usize),
     ) -> Result<WaitOutcome, BusError> {
         let mut notified = false;
-        let result = self
-            .waitset
-            .wait_and_process_once_with_timeout(
-                |_id| {
-                    notified = true;
-                    CallbackProgression::Continue
-                },
-                timeout,
-            )
-            .map_err(|e| BusError::port("wait", "", format!("{e:?}")))?;
+        let deadline = Instant::now().checked_add(timeout);
+        let result = loop {
+            let left = deadline.map_or(timeout, |d| d.saturating_duration_since(Instant::now()));
+            let result = self
+                .waitset
+                .wait_and_process_once_with_timeout(
+                    |_id| {
+                        notified = true;
+                        CallbackProgression::Continue
+                    },
+                    left,
+                )
+                .map_err(|e| BusError::port("wait", "", format!("{e:?}")))?;
+            // EINTR (module doc): resume; a termination request is reported by the
+            // next call, which checks for it before it blocks.
+            if result != WaitSetRunResult::Interrupt || notified {
+                break result;
+            }
+        };
         for (i, l) in self.listeners.iter().enumerate() {
             l.try_wait(|a| on_event(i, a.id.as_value()))
                 .map_err(|e| BusError::port("consume notification", "", format!("{e:?}")))?;
         }
         Ok(match result {
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
-                WaitOutcome::Terminate
-            }
+            WaitSetRunResult::TerminationRequest => WaitOutcome::Terminate,
             _ if notified => WaitOutcome::Notified,
             _ => WaitOutcome::TimedOut,
         })
