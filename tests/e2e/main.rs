@@ -27,4 +27,6 @@ mod report;
 mod resim;
 mod resim_ch4;
 mod resim_swarm;
+mod run_names;
+mod stop_continue;
 mod two_vehicles;

@@ -1,7 +1,9 @@
 //! Bad replay input is refused with exit code 2 and a message naming what is wrong,
 //! before anything is published: a recording whose message layout differs from this
 //! build's, a file that is not a recording, an attach file granting what cannot be
-//! granted, a bad speed.
+//! granted, a bad speed, a recorded scenario out of its bounds (issue 12, defect 2:
+//! `--speed 1e-300` and a recorded `timeout_s = 1e300` panicked), and `topic hz` with a
+//! window past its bound (`--window 1e300` panicked).
 
 use std::collections::BTreeMap;
 
@@ -14,9 +16,15 @@ use crate::support::{aviary, shipped_scenario, Scratch};
 /// A one-message recording of the default scenario whose `/v0/state` channel claims
 /// layout `hash`.
 fn recording_with_layout(scratch: &Scratch, hash: u64) -> std::path::PathBuf {
-    let path = scratch.dir.join(format!("layout-{hash:x}.mcap"));
-    let mut mcap = McapRecorder::create(&path).expect("creating the MCAP");
     let scenario = std::fs::read_to_string(shipped_scenario("default.toml")).expect("scenario");
+    recording_of(scratch, &format!("layout-{hash:x}"), &scenario, hash)
+}
+
+/// A one-message recording (`/v0/state`, layout `hash`) of the scenario `scenario`.
+fn recording_of(scratch: &Scratch, name: &str, scenario: &str, hash: u64) -> std::path::PathBuf {
+    let path = scratch.dir.join(format!("{name}.mcap"));
+    let mut mcap = McapRecorder::create(&path).expect("creating the MCAP");
+    let scenario = scenario.to_string();
     let mut meta = BTreeMap::new();
     meta.insert("scenario_toml".to_string(), scenario);
     mcap.metadata("aviary.run", meta).expect("metadata");
@@ -126,15 +134,55 @@ fn bad_replay_input_is_refused_naming_the_problem() {
         &["grab.toml:4", "process[0].publish[0]", "cannot be granted"],
     );
 
-    // A bad speed.
+    // A bad speed: zero, below and above the bounds, not a number.
+    for speed in ["0", "1e-300", "1e300", "NaN"] {
+        refused(
+            &[
+                "replay".as_ref(),
+                good.as_os_str(),
+                "--speed".as_ref(),
+                speed.as_ref(),
+            ],
+            &scratch,
+            &["--speed must be between 0.001 and 1000000", speed],
+        );
+    }
+
+    // A recorded scenario out of its bounds (a file written by another tool, or an
+    // older build) is refused naming the field, as `aviary check` would.
+    let scenario = std::fs::read_to_string(shipped_scenario("default.toml")).expect("scenario");
+    let huge = scenario.replacen("timeout_s = 20.0", "timeout_s = 1e300", 1);
+    assert_ne!(huge, scenario);
+    let huge = recording_of(
+        &scratch,
+        "huge-timeout",
+        &huge,
+        State::schema().layout_hash(),
+    );
     refused(
         &[
             "replay".as_ref(),
-            good.as_os_str(),
-            "--speed".as_ref(),
-            "0".as_ref(),
+            huge.as_os_str(),
+            "--max".as_ref(),
+            "--run".as_ref(),
+            run.as_ref(),
         ],
         &scratch,
-        &["--speed must be positive"],
+        &["lockstep.timeout_s", "must be at most 86400 s"],
     );
+}
+
+#[test]
+fn topic_hz_refuses_a_window_past_its_bound() {
+    let scratch = Scratch::new("hz-window");
+    for window in ["1e300", "0", "NaN", "3600.5"] {
+        let out = aviary(&["topic", "hz", "v0/state", "--window", window], &scratch);
+        let t = out.transcript();
+        assert_eq!(out.code(), Some(2), "--window {window}\n{t}");
+        assert!(
+            out.stderr
+                .contains("--window must be above 0 and at most 3600 s"),
+            "{t}"
+        );
+    }
 }

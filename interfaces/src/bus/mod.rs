@@ -21,6 +21,7 @@ pub use slice::{CloudPublisher, CloudSubscriber, SliceData, SlicePublisher, Slic
 pub use subscriber::Subscriber;
 pub use waiter::{waitset, WaitOutcome, Waiter};
 
+pub use crate::topics::{RUN_ROOT, SHM_DIR};
 pub use iceoryx2;
 use iceoryx2::prelude::*;
 
@@ -33,7 +34,7 @@ pub type Listener = iceoryx2::port::listener::Listener<Ipc>;
 /// An event notifier.
 pub type Notifier = iceoryx2::port::notifier::Notifier<Ipc>;
 
-/// iceoryx2 configuration of a run: its own prefix (`/dev/shm/aviary_<run>_*`) and root
+/// iceoryx2 configuration of a run: its own prefix (`/dev/shm/aviary_<run>.*`) and root
 /// path (`/tmp/aviary/<run>/`), sized defaults.
 pub fn run_config(run: &RunName) -> Result<iceoryx2::config::Config, BusError> {
     let mut cfg = iceoryx2::config::Config::default();
@@ -203,7 +204,7 @@ fn control_qos() -> Qos {
 pub fn remove_run_resources(run: &RunName) -> usize {
     let mut removed = 0;
     let prefix = run.shm_prefix();
-    if let Ok(dir) = std::fs::read_dir("/dev/shm") {
+    if let Ok(dir) = std::fs::read_dir(SHM_DIR) {
         for entry in dir.flatten() {
             if entry.file_name().to_string_lossy().starts_with(&prefix)
                 && std::fs::remove_file(entry.path()).is_ok()
@@ -218,10 +219,29 @@ pub fn remove_run_resources(run: &RunName) -> usize {
     removed
 }
 
+/// Whether some process still holds an iceoryx2 node in run `run`, by iceoryx2's own
+/// node monitoring (the node of a killed process reads as dead). A node it cannot
+/// judge (no permission, half created) counts as alive: nothing of a run that may be
+/// live is ever swept.
+pub fn run_has_live_node(run: &RunName) -> bool {
+    let Ok(cfg) = run_config(run) else {
+        return true;
+    };
+    let mut alive = false;
+    let listed = Node::<Ipc>::list(&cfg, |state| match state {
+        NodeState::Dead(_) => CallbackProgression::Continue,
+        _ => {
+            alive = true;
+            CallbackProgression::Stop
+        }
+    });
+    listed.is_err() || alive
+}
+
 /// Shared-memory files of a run still present (for leak checks).
 pub fn run_shm_files(run: &RunName) -> Vec<String> {
     let prefix = run.shm_prefix();
-    std::fs::read_dir("/dev/shm")
+    std::fs::read_dir(SHM_DIR)
         .map(|dir| {
             dir.flatten()
                 .map(|e| e.file_name().to_string_lossy().into_owned())

@@ -166,7 +166,7 @@ def topic(run: str, rel: str) -> str:
 
 def shm_prefix(run: str) -> str:
     """iceoryx2 global prefix of run `run` (`config.global_cfg.prefix`)."""
-    return f"aviary_{run}_"
+    return f"aviary_{run}."
 
 
 def root_path(run: str) -> str:

@@ -144,7 +144,10 @@ impl SwarmConfig {
         if self.count == 0 || self.count > MAX_AGENTS {
             return bad("count", format!("{} must be in 1–{MAX_AGENTS}", self.count));
         }
-        let finite = |v: &[f64; 3]| v.iter().all(|x| x.is_finite() && x.abs() <= 1e6);
+        let finite = |v: &[f64; 3]| {
+            v.iter()
+                .all(|x| x.is_finite() && x.abs() <= super::MAX_COORDINATE_M)
+        };
         if !finite(&self.start_min) {
             return bad(
                 "start_min",

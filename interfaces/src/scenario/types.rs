@@ -96,6 +96,24 @@ pub struct ProcessSpec {
 /// Ready-event id of the `index`-th custom process (built-in roles use 0–15).
 pub const PROCESS_ID_BASE: u64 = 16;
 
+/// The bounds of a scenario's times and coordinates, checked by `aviary check` (so no
+/// process ever meets a time it cannot turn into a `Duration` or an `Instant`, or a
+/// coordinate a geometry library overflows on):
+///
+/// Longest `sim.duration_s`, `sim.settle_s` and `success.max_mission_time_s` [s]:
+/// 10⁶ s, 11.6 days of simulated time (10¹¹ frames at the largest physics rate).
+pub const MAX_SIM_TIME_S: f64 = 1e6;
+/// Longest `lockstep.timeout_s` [s]: one day of wall time.
+pub const MAX_TIMEOUT_S: f64 = 86_400.0;
+/// Shortest `lockstep.timeout_s` [s]: four of the sim's heartbeats
+/// (`topics::HEARTBEAT_PERIOD`), by which the supervisor tells a hung sim.
+pub const MIN_TIMEOUT_S: f64 = 1.0;
+/// Largest |coordinate| of any point of the world (vehicles' start and goal, obstacle
+/// centres, mesh vertices) and largest size (radii, half extents, semi-axes, camera
+/// ranges, tolerances) [m]: 10⁶ m, where f64 still resolves 10⁻¹⁰ m and squared
+/// distances (10¹²) stay far from overflow.
+pub const MAX_COORDINATE_M: f64 = 1e6;
+
 /// Simulator settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]

@@ -79,6 +79,60 @@ impl Checker<'_> {
         }
         Ok(())
     }
+
+    /// `v` ≤ `max` (`unit` names the bound's unit).
+    fn at_most(&self, path: &[Key], v: f64, max: f64, unit: &str) -> Result<(), ScenarioError> {
+        if v <= max {
+            Ok(())
+        } else {
+            Err(self.fail(path, format!("must be at most {max} {unit}, got {v:?}")))
+        }
+    }
+
+    /// A time [s]: finite, > 0 (or ≥ 0), at most `max`.
+    fn time(&self, path: &[Key], v: f64, zero_ok: bool, max: f64) -> Result<(), ScenarioError> {
+        match zero_ok {
+            true => self.non_negative(path, v)?,
+            false => self.positive(path, v)?,
+        }
+        self.at_most(path, v, max, "s")
+    }
+
+    /// A point of the world [m]: finite, every coordinate within ±[`MAX_COORDINATE_M`].
+    fn point(&self, path: &[Key], v: &[f64; 3]) -> Result<(), ScenarioError> {
+        self.finite3(path, v)?;
+        if v.iter().any(|x| x.abs() > MAX_COORDINATE_M) {
+            return Err(self.fail(
+                path,
+                format!("every coordinate must be within ±{MAX_COORDINATE_M} m, got {v:?}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A rate [Hz] whose period fits in the run: the run lasts at least one period, so
+    /// the role it paces runs at least once (a run shorter than one state period would
+    /// have no state to answer).
+    fn within_run(&self, s: &Scenario, path: &[Key], rate: f64) -> Result<(), ScenarioError> {
+        let (period, run) = (s.period_frames(rate), s.final_frame());
+        if period > run {
+            return Err(self.fail(
+                path,
+                format!(
+                    "its period ({period} frames at sim.physics_hz = {}) is longer than the \
+                     run (sim.duration_s = {} s: {run} frames)",
+                    s.sim.physics_hz, s.sim.duration_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A size of the world [m]: positive, at most [`MAX_COORDINATE_M`].
+    fn size(&self, path: &[Key], v: f64) -> Result<(), ScenarioError> {
+        self.positive(path, v)?;
+        self.at_most(path, v, MAX_COORDINATE_M, "m")
+    }
 }
 
 use Key::{Index as I, Name as N};
@@ -149,9 +203,44 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
     if s.sim.physics_hz > 100_000.0 {
         return Err(c.fail(&[N("sim"), N("physics_hz")], "must be at most 100000 Hz"));
     }
-    c.positive(&[N("sim"), N("duration_s")], s.sim.duration_s)?;
-    c.non_negative(&[N("sim"), N("settle_s")], s.sim.settle_s)?;
-    c.positive(&[N("lockstep"), N("timeout_s")], s.lockstep.timeout_s)?;
+    c.time(
+        &[N("sim"), N("duration_s")],
+        s.sim.duration_s,
+        false,
+        MAX_SIM_TIME_S,
+    )?;
+    if s.final_frame() == 0 {
+        return Err(c.fail(
+            &[N("sim"), N("duration_s")],
+            format!(
+                "{} s is shorter than one physics step (1 / sim.physics_hz = {} s)",
+                s.sim.duration_s,
+                1.0 / s.sim.physics_hz
+            ),
+        ));
+    }
+    c.time(
+        &[N("sim"), N("settle_s")],
+        s.sim.settle_s,
+        true,
+        MAX_SIM_TIME_S,
+    )?;
+    c.time(
+        &[N("lockstep"), N("timeout_s")],
+        s.lockstep.timeout_s,
+        false,
+        MAX_TIMEOUT_S,
+    )?;
+    if s.lockstep.timeout_s < MIN_TIMEOUT_S {
+        return Err(c.fail(
+            &[N("lockstep"), N("timeout_s")],
+            format!(
+                "must be at least {MIN_TIMEOUT_S} s (the sim's heartbeat comes every {} ms), got {}",
+                crate::topics::HEARTBEAT_PERIOD.as_millis(),
+                s.lockstep.timeout_s
+            ),
+        ));
+    }
     if s.lockstep.max_lag_frames == 0 || s.lockstep.max_lag_frames > 100_000 {
         return Err(c.fail(
             &[N("lockstep"), N("max_lag_frames")],
@@ -170,6 +259,7 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
                 format!("{rate} Hz is above sim.physics_hz = {}", s.sim.physics_hz),
             ));
         }
+        c.within_run(s, &[N("rates"), N(name)], rate)?;
     }
     let p_state = s.period_frames(s.rates.state_hz);
     for (name, rate) in [
@@ -192,17 +282,17 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         let at = |k: &'static str| [base[0].clone(), base[1].clone(), I(i), N(k)];
         match o {
             ObstacleConfig::Sphere { center, radius } => {
-                c.finite3(&at("center"), center)?;
-                c.positive(&at("radius"), *radius)?;
+                c.point(&at("center"), center)?;
+                c.size(&at("radius"), *radius)?;
             }
             ObstacleConfig::Box {
                 center,
                 half_extents,
                 yaw_deg,
             } => {
-                c.finite3(&at("center"), center)?;
+                c.point(&at("center"), center)?;
                 for h in half_extents {
-                    c.positive(&at("half_extents"), *h)?;
+                    c.size(&at("half_extents"), *h)?;
                 }
                 c.finite(&at("yaw_deg"), *yaw_deg)?;
             }
@@ -211,18 +301,18 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
                 radius,
                 half_height,
             } => {
-                c.finite3(&at("center"), center)?;
-                c.positive(&at("radius"), *radius)?;
-                c.positive(&at("half_height"), *half_height)?;
+                c.point(&at("center"), center)?;
+                c.size(&at("radius"), *radius)?;
+                c.size(&at("half_height"), *half_height)?;
             }
             ObstacleConfig::Ellipsoid {
                 center,
                 semi_axes,
                 rotation_deg,
             } => {
-                c.finite3(&at("center"), center)?;
+                c.point(&at("center"), center)?;
                 for a in semi_axes {
-                    c.positive(&at("semi_axes"), *a)?;
+                    c.size(&at("semi_axes"), *a)?;
                 }
                 c.finite3(&at("rotation_deg"), rotation_deg)?;
             }
@@ -235,7 +325,7 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
                 }
                 for (j, v) in vertices.iter().enumerate() {
                     let p = [base[0].clone(), base[1].clone(), I(i), N("vertices"), I(j)];
-                    c.finite3(&p, v)?;
+                    c.point(&p, v)?;
                 }
                 for (j, t) in triangles.iter().enumerate() {
                     if t.iter().any(|&k| k as usize >= vertices.len()) {
@@ -267,11 +357,20 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         if v.name.is_empty() || v.name.len() > 31 {
             return Err(c.fail(&at("name"), "must be 1–31 characters"));
         }
+        if v.name.chars().any(char::is_control) {
+            return Err(c.fail(
+                &at("name"),
+                format!(
+                    "{:?} contains a control character (NUL, newline, …)",
+                    v.name
+                ),
+            ));
+        }
         if s.vehicles[..i].iter().any(|o| o.name == v.name) {
             return Err(c.fail(&at("name"), format!("duplicate vehicle name `{}`", v.name)));
         }
-        c.finite3(&at("start"), &v.start)?;
-        c.finite3(&at("goal"), &v.goal)?;
+        c.point(&at("start"), &v.start)?;
+        c.point(&at("goal"), &v.goal)?;
         c.finite(&at("start_yaw_deg"), v.start_yaw_deg)?;
         for (k, o) in s.world.obstacles.iter().enumerate() {
             if point_inside(o, v.goal) {
@@ -308,14 +407,15 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
         if cam.rate_hz > s.sim.physics_hz {
             return Err(c.fail(&cat("rate_hz"), "must not exceed sim.physics_hz"));
         }
+        c.within_run(s, &cat("rate_hz"), cam.rate_hz)?;
         for (k, fov) in [("h_fov_deg", cam.h_fov_deg), ("v_fov_deg", cam.v_fov_deg)] {
             c.positive(&cat(k), fov)?;
             if fov >= 179.0 {
                 return Err(c.fail(&cat(k), "must be below 179° (pinhole camera)"));
             }
         }
-        c.positive(&cat("range_min"), cam.range_min)?;
-        c.positive(&cat("range_max"), cam.range_max)?;
+        c.size(&cat("range_min"), cam.range_min)?;
+        c.size(&cat("range_max"), cam.range_max)?;
         if cam.range_max <= cam.range_min {
             return Err(c.fail(&cat("range_max"), "must be greater than range_min"));
         }
@@ -330,14 +430,16 @@ pub fn validate(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioEr
             return Err(c.fail(&[N("control"), N("kind")], "must name a controller"));
         }
     }
-    c.positive(
+    c.size(
         &[N("success"), N("goal_tolerance")],
         s.success.goal_tolerance,
     )?;
     c.non_negative(&[N("success"), N("min_clearance")], s.success.min_clearance)?;
-    c.positive(
+    c.time(
         &[N("success"), N("max_mission_time_s")],
         s.success.max_mission_time_s,
+        false,
+        MAX_SIM_TIME_S,
     )?;
     validate_processes(&c, s)
 }

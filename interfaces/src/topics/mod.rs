@@ -22,8 +22,20 @@ use crate::msgs::{
 };
 use crate::scenario::Scenario;
 
+/// Longest time the sim goes without publishing a clock frame or a heartbeat
+/// ([`Topics::heartbeat_event`]) while it is well: a quarter of the smallest
+/// `lockstep.timeout_s` the supervisor judges it by is always more than this.
+pub const HEARTBEAT_PERIOD: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// Where every run's directory is (`<RUN_ROOT>/<run>/`: iceoryx2's root path, the
+/// effective scenario, the manifest).
+pub const RUN_ROOT: &str = "/tmp/aviary";
+
+/// Where every run's shared-memory files are (`<SHM_DIR>/aviary_<run>.…`).
+pub const SHM_DIR: &str = "/dev/shm";
+
 /// Longest run name [characters]. iceoryx2's resources of a run carry the name twice
-/// (the root `/tmp/aviary/<run>/` and the prefix `aviary_<run>_` of every service file),
+/// (the root `/tmp/aviary/<run>/` and the prefix `aviary_<run>.` of every service file),
 /// and its event sockets must fit a 108-byte Unix socket path: 25 characters still
 /// start a run, 26 fail with `ResourceCreationFailed` (measured 2026-12-19); one spare.
 pub const MAX_RUN_NAME: usize = 24;
@@ -55,14 +67,22 @@ impl RunName {
         &self.0
     }
 
-    /// iceoryx2 resource prefix of this run (`/dev/shm/<prefix>…`).
+    /// iceoryx2 resource prefix of this run (`/dev/shm/<prefix>…`): `aviary_<run>.`.
+    /// The `.` cannot occur in a run name, so no run's prefix is the start of another
+    /// run's files (with `_`, run `a`'s prefix was a prefix of run `a_b`'s files).
     pub fn shm_prefix(&self) -> String {
-        format!("aviary_{}_", self.0)
+        format!("aviary_{}.", self.0)
+    }
+
+    /// The run a shared-memory file name belongs to, if it is an Aviary run's.
+    pub fn of_shm_file(file: &str) -> Option<RunName> {
+        let (name, _) = file.strip_prefix("aviary_")?.split_once('.')?;
+        RunName::new(name).ok()
     }
 
     /// iceoryx2 root path of this run (node and service directories).
     pub fn root_path(&self) -> String {
-        format!("/tmp/aviary/{}/", self.0)
+        format!("{RUN_ROOT}/{}/", self.0)
     }
 
     /// The effective scenario of a live run (written by `aviary run` / `aviary replay`,
@@ -559,6 +579,13 @@ impl Topics {
     /// Event service the supervisor notifies when every process is ready.
     pub fn start_event(&self) -> String {
         format!("aviary/{}/start", self.run)
+    }
+
+    /// Event service the sim notifies while it blocks (waiting for the lockstep or
+    /// pacing real time) at least every [`HEARTBEAT_PERIOD`], so the supervisor can
+    /// tell a waiting sim from a hung or stopped one.
+    pub fn heartbeat_event(&self) -> String {
+        format!("aviary/{}/heartbeat", self.run)
     }
 
     /// Every data topic of the run (what the recorder records), row by row of the

@@ -3,5 +3,6 @@ mod bus;
 mod codegen;
 mod geometry;
 mod scenario;
+mod scenario_bounds;
 mod schema;
 mod topics;

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use aviary_interfaces::topics::RunName;
 use aviary_supervisor::attach::with_attached;
+use aviary_supervisor::manifest::{sweep_dead_runs, RunManifest, RunNameTaken};
 use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
 use aviary_supervisor::report::{report, ReportArgs};
 use aviary_supervisor::resim::{resim, ResimArgs};
@@ -79,6 +80,10 @@ enum Cmd {
         #[command(subcommand)]
         cmd: TopicCmd,
     },
+    /// Remove what dead runs left behind (shared memory under /dev/shm, run
+    /// directories under /tmp/aviary): runs whose supervisor is gone. Live runs are
+    /// never touched; `aviary run` and `aviary replay` do the same at every start.
+    Clean,
     /// Print the message definitions, generated from the schemas.
     Interfaces {
         /// ctypes definitions (a Python module).
@@ -178,6 +183,35 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::Clean => {
+            let swept = sweep_dead_runs();
+            for r in &swept {
+                let pid = r
+                    .pid
+                    .map_or(String::new(), |p| format!(" (supervisor pid {p}, gone)"));
+                println!(
+                    "removed run `{}`{pid}: {} file(s) and directories",
+                    r.run, r.removed
+                );
+            }
+            let live = RunManifest::live_runs();
+            println!(
+                "{} dead run(s) removed; {} live run(s) left alone{}",
+                swept.len(),
+                live.len(),
+                match live.is_empty() {
+                    true => String::new(),
+                    false => format!(
+                        ": {}",
+                        live.iter()
+                            .map(|(r, m)| format!("{r} (pid {})", m.pid))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                }
+            );
+            ExitCode::SUCCESS
+        }
         Cmd::Interfaces { python, json } => {
             if python {
                 out(format_args!(
@@ -254,6 +288,10 @@ fn main() -> ExitCode {
             match run_scenario(&req) {
                 Ok(true) => ExitCode::SUCCESS,
                 Ok(false) => ExitCode::from(1),
+                Err(e) if e.downcast_ref::<RunNameTaken>().is_some() => {
+                    eprintln!("aviary: {e:#}");
+                    ExitCode::from(2)
+                }
                 Err(e) => {
                     eprintln!("aviary: error: {e:#}");
                     ExitCode::from(1)

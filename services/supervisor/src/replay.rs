@@ -34,7 +34,8 @@ pub struct ReplayArgs {
     /// Run namespace to publish into (default: generated and printed).
     #[arg(long)]
     pub run: Option<String>,
-    /// Playback speed (1 = recorded timing).
+    /// Playback speed (1 = recorded timing), from 0.001 to 1000000 (`--max`: as fast as
+    /// the attached participants allow).
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
     /// As fast as possible (bounded by the attached lockstep participants).
@@ -193,10 +194,19 @@ fn failed_member(group: &mut Group) -> Option<Abort> {
     None
 }
 
+/// Slowest `--speed`: a thousandth of the recorded timing (a 10⁶ s recording, the
+/// longest a scenario can make, then lasts 10⁹ s: still a valid `Instant` offset).
+pub const MIN_SPEED: f64 = 1e-3;
+/// Fastest `--speed` (beyond it, use `--max`).
+pub const MAX_SPEED: f64 = 1e6;
+
 /// Runs a replay; prints what it did.
 pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
-    if !(args.speed.is_finite() && args.speed > 0.0) {
-        return Err(bad(format!("--speed must be positive, got {}", args.speed)));
+    if !(MIN_SPEED..=MAX_SPEED).contains(&args.speed) {
+        return Err(bad(format!(
+            "--speed must be between {MIN_SPEED} and {MAX_SPEED}, got {:?}",
+            args.speed
+        )));
     }
     for (name, v) in [("--start", args.start), ("--end", args.end)] {
         if v.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
@@ -256,7 +266,12 @@ pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
         Some(r) => RunName::new(r).map_err(|e| bad(e.to_string()))?,
         None => generated_replay_name(),
     };
-    remove_run_resources(&run);
+    let _claim = RunManifest::claim(&run, "replay", &scenario.name).map_err(|e| {
+        match e.downcast::<crate::manifest::RunNameTaken>() {
+            Ok(taken) => bad(taken.to_string()),
+            Err(e) => e,
+        }
+    })?;
     let result = play(args, &rec, &scenario, &run, &messages, view);
     remove_run_resources(&run);
     result
@@ -285,7 +300,6 @@ fn play(
     let topics = Topics::new(run, scenario);
     let bus = Bus::open(run, "replay").context("opening the run's bus")?;
     let scenario_path = write_run_scenario(run, scenario)?;
-    let _manifest = RunManifest::write(run, "replay", &scenario.name)?;
     let ready = bus.listener(&topics.ready_event())?;
     let child_exit = bus.listener(&exit_event_name(run))?;
     let names: Vec<String> = topics.participants().to_vec();
@@ -408,8 +422,12 @@ fn play(
         for m in messages {
             // Timing: the recorded sim time, scaled.
             if !args.max {
+                // Bounded: log times of a foreign file may be anything (u64 ns: at most
+                // 1.8e10 s, so 1.8e13 s at the slowest speed, a valid offset).
+                let offset = m.log_time.saturating_sub(first_ns) as f64 * 1e-9 / args.speed;
                 let due = pass0
-                    + Duration::from_secs_f64((m.log_time - first_ns) as f64 * 1e-9 / args.speed);
+                    .checked_add(Duration::try_from_secs_f64(offset).unwrap_or(Duration::MAX))
+                    .unwrap_or(pass0 + Duration::from_secs(1 << 40));
                 loop {
                     let left = due.saturating_duration_since(Instant::now());
                     if left.is_zero() {

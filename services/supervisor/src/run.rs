@@ -81,8 +81,8 @@ pub struct RunRequest<'a> {
 
 /// Runs the group, cleans up, prints the summary; true when the run succeeded.
 pub fn run_scenario(req: &RunRequest<'_>) -> Result<bool> {
-    // A crashed earlier run of the same name may have left resources behind.
-    remove_run_resources(req.run);
+    // Refuses a live run's name; sweeps dead runs (this name's too) first.
+    let _claim = RunManifest::claim(req.run, "run", &req.scenario.name)?;
     let supervised = supervise(req);
     // Every port, node and child is gone now: remove what is left of the run.
     remove_run_resources(req.run);
@@ -113,11 +113,11 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
     let topics = Topics::new(run, scenario);
     let bus = Bus::open(run, "supervisor").context("opening the run's bus")?;
     let scenario_path = write_run_scenario(run, scenario)?;
-    let _manifest = RunManifest::write(run, "run", &scenario.name)?;
     // Listeners before any child exists: no notification is lost.
     let ready = bus.listener(&topics.ready_event())?;
     let start = bus.notifier(&topics.start_event())?;
     let child_exit = bus.listener(&exit_event_name(run))?;
+    let heartbeat = bus.listener(&topics.heartbeat_event())?;
     let run_events = bus.subscriber(&topics.run_events())?;
     let vehicle_events = (0..topics.vehicles())
         .filter(|v| topics.vehicle_spec(TopicKind::Events, *v).is_some())
@@ -129,7 +129,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
     // Not the clock's listener: the supervisor only needs the latest frame for its
     // progress line, read on every wake-up (at least every 250 ms); waking it on each
     // of thousands of clock frames would take CPU from the lockstep chain.
-    let mut listeners = vec![&ready, &child_exit, run_events.listener()];
+    let mut listeners = vec![&ready, &child_exit, &heartbeat, run_events.listener()];
     listeners.extend(vehicle_events.iter().map(|s| s.listener()));
     let waiter = Waiter::new(&ws, listeners)?;
     let exit_ws = waitset()?;
@@ -207,15 +207,27 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
         .map(|i| PROCESS_ID_BASE + i as u64)
         .collect();
 
+    // The sim's last sign of life (a new clock frame or a heartbeat), and the end of
+    // the supervisor's last wait (a long gap: the supervisor itself was stopped).
+    let mut sim_alive_at = Instant::now();
+    let mut woke_at = Instant::now();
     let abort: Option<Abort> = loop {
-        let outcome = waiter.wait_with(Duration::from_millis(250), |listener, id| {
-            if listener == 0 {
-                ready_ids.insert(id as u64);
-            }
-        })?;
+        let mut beat = false;
+        let outcome =
+            waiter.wait_with(Duration::from_millis(250), |listener, id| match listener {
+                0 => {
+                    ready_ids.insert(id as u64);
+                }
+                2 => beat = true,
+                _ => {}
+            })?;
         if outcome == WaitOutcome::Terminate {
             break Some(Abort::Interrupted);
         }
+        if beat || woke_at.elapsed() > Duration::from_secs(1) {
+            sim_alive_at = Instant::now();
+        }
+        woke_at = Instant::now();
         // Readiness: roles first, then the custom processes (whose topics exist by
         // then), then the start signal.
         if !started {
@@ -232,6 +244,7 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
             if roles_ready && processes_spawned && procs_ready {
                 start.notify()?;
                 started = true;
+                sim_alive_at = Instant::now();
                 eprintln!(
                     "aviary: all {} processes ready; running",
                     role_ids.len() + scenario.processes.len()
@@ -299,10 +312,28 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                 }
             })?;
         }
+        let frame_before = last_frame;
         clock.drain(|c| {
             last_frame = c.header.frame;
             final_seen |= c.is_final();
         })?;
+        if last_frame != frame_before {
+            sim_alive_at = Instant::now();
+        }
+        // A sim that neither advances nor beats for the lockstep timeout is hung or
+        // stopped: name it (nobody else can, its waits are the others' deadlines).
+        if started && !final_seen && !sim_done && sim_alive_at.elapsed() > timeout {
+            let pid = group
+                .members
+                .iter()
+                .find(|m| m.role() == Some(Role::Sim))
+                .map_or(0, |m| m.pid);
+            break Some(Abort::Fault(format!(
+                "sim (pid {pid}): no frame and no heartbeat for {:.1} s at frame {last_frame}: \
+                 hung or stopped",
+                timeout.as_secs_f64()
+            )));
+        }
         if let Some(pb) = &progress {
             pb.set_position(last_frame);
             let sim_s = last_frame as f64 * scenario.dt();

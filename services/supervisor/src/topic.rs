@@ -42,7 +42,7 @@ pub enum TopicCmd {
         topic: String,
         #[arg(long)]
         run: Option<String>,
-        /// Report window [s].
+        /// Report window [s], above 0 and at most 3600.
         #[arg(long, default_value_t = 1.0)]
         window: f64,
         /// Stop after N reports.
@@ -67,8 +67,8 @@ pub fn topic(cmd: &TopicCmd) -> Result<()> {
             window,
             count,
         } => {
-            if !(window.is_finite() && *window > 0.0) {
-                bail!("--window must be a positive number of seconds, got {window}");
+            if !(*window > 0.0 && *window <= MAX_WINDOW_S) {
+                bail!("--window must be above 0 and at most {MAX_WINDOW_S} s, got {window:?}");
             }
             hz(topic, run.as_deref(), *window, *count)
         }
@@ -315,6 +315,9 @@ fn print_fields(out: &mut impl Write, v: &serde_json::Value, path: &str) -> Resu
     }
     Ok(())
 }
+
+/// Longest `topic hz --window` [s]: a report at least every hour.
+pub const MAX_WINDOW_S: f64 = 3600.0;
 
 /// Rate statistics of one window.
 #[derive(Debug, Default)]

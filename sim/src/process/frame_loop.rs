@@ -58,6 +58,8 @@ impl<'a> FrameLoop<'a> {
             inputs,
             progress: progress(sc, t, n),
             timeout: Duration::from_secs_f64(sc.lockstep.timeout_s),
+            heartbeat: ctx.bus.notifier(&t.heartbeat_event())?,
+            last_beat: Instant::now(),
         };
         let command_source = command_sources(sc, t, n);
         let end = RunEnd::new(

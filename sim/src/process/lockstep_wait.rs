@@ -1,12 +1,19 @@
 //! Blocking on the lockstep inputs: until what is due has arrived (a participant later
 //! than the deadline is a [`Fault`], announced by a fault event naming it), or until a
 //! wall-clock instant (real-time pacing).
+//!
+//! While it blocks, the sim notifies the run's heartbeat event at least every
+//! [`HEARTBEAT_PERIOD`], so the supervisor can tell a waiting sim from a hung or
+//! stopped one. Time the sim itself spent stopped (SIGSTOP, Ctrl-Z: a wait that
+//! returns more than [`STALL`] after it was due) does not count against a late
+//! participant: after `fg` of a whole stopped group, the others get their full timeout.
 
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
-use aviary_interfaces::bus::{Publisher, WaitOutcome, Waiter};
+use aviary_interfaces::bus::{Notifier, Publisher, WaitOutcome, Waiter};
 use aviary_interfaces::msgs::{event_kind, Event, RUN_LEVEL};
+use aviary_interfaces::topics::HEARTBEAT_PERIOD;
 use aviary_sim::frame_events::sim_event;
 use aviary_sim::lockstep::{Missing, Progress};
 
@@ -18,6 +25,10 @@ use super::ports::Inputs;
 #[error("{0}")]
 pub struct Fault(pub String);
 
+/// A wait that returns this much later than it was due means the sim was not
+/// running (stopped, or starved of CPU): that time is not the other side's lateness.
+pub const STALL: Duration = Duration::from_millis(500);
+
 /// The sim's view of the other participants: what has arrived (the commands not yet
 /// applied are kept by the input ports).
 pub struct Lockstep<'a> {
@@ -27,6 +38,10 @@ pub struct Lockstep<'a> {
     pub progress: Progress,
     /// How late a participant may be (the scenario's `lockstep.timeout_s`).
     pub timeout: Duration,
+    /// The run's heartbeat event (module doc).
+    pub heartbeat: Notifier,
+    /// When the last heartbeat went out.
+    pub last_beat: Instant,
 }
 
 impl Lockstep<'_> {
@@ -43,7 +58,7 @@ impl Lockstep<'_> {
         missing: impl Fn(&Progress) -> Option<Missing>,
     ) -> Result<u128> {
         let t0 = Instant::now();
-        let deadline = t0 + limit;
+        let mut deadline = t0 + limit;
         loop {
             self.inputs.drain(&mut self.progress)?;
             let Some(missing) = missing(&self.progress) else {
@@ -68,24 +83,45 @@ impl Lockstep<'_> {
                 ));
                 return Err(Fault(text).into());
             }
-            match self.waiter.wait(left)? {
-                WaitOutcome::Terminate => bail!("terminated at frame {frame}"),
-                WaitOutcome::Notified | WaitOutcome::TimedOut => {}
+            let step = left.min(HEARTBEAT_PERIOD);
+            let asked = Instant::now();
+            let outcome = self.waiter.wait(step)?;
+            // Stopped meanwhile (module doc): move the deadline by the stall.
+            let overslept = asked.elapsed().saturating_sub(step);
+            if overslept > STALL {
+                deadline += overslept;
+            }
+            self.beat()?;
+            if outcome == WaitOutcome::Terminate {
+                bail!("terminated at frame {frame}");
             }
         }
     }
 
     /// Real-time pacing: blocks until wall time `due` (inputs arriving meanwhile stay
     /// pending for the next drain).
-    pub fn sleep_until(&self, due: Instant, frame: u64) -> Result<()> {
+    pub fn sleep_until(&mut self, due: Instant, frame: u64) -> Result<()> {
         loop {
             let left = due.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 return Ok(());
             }
-            if self.waiter.wait(left)? == WaitOutcome::Terminate {
+            let outcome = self.waiter.wait(left.min(HEARTBEAT_PERIOD))?;
+            self.beat()?;
+            if outcome == WaitOutcome::Terminate {
                 bail!("terminated at frame {frame}");
             }
         }
+    }
+
+    /// Notifies the heartbeat if the last one is [`HEARTBEAT_PERIOD`] old.
+    pub fn beat(&mut self) -> Result<()> {
+        if self.last_beat.elapsed() >= HEARTBEAT_PERIOD {
+            self.heartbeat
+                .notify()
+                .map_err(|e| anyhow::anyhow!("notifying the heartbeat: {e:?}"))?;
+            self.last_beat = Instant::now();
+        }
+        Ok(())
     }
 }

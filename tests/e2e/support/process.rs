@@ -214,6 +214,11 @@ impl Running {
             })
     }
 
+    /// Pid of `aviary` itself (the supervisor).
+    pub fn child_pid(&self) -> u32 {
+        self.child.id()
+    }
+
     /// Sends `sig` to `aviary` (e.g. SIGINT, as Ctrl-C does).
     pub fn signal(&self, sig: i32) {
         // SAFETY: kill(2) on our own child, not yet reaped (`finish` consumes self).
