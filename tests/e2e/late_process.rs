@@ -107,3 +107,42 @@ fn the_recording_of_a_late_fault_contains_the_fault_event() {
         rec.counts()
     );
 }
+
+/// Issue 12, defect 3: a `[[process]]` that exits 0 at once, before announcing
+/// readiness, held the start for the 60 s startup timeout. It is reported at once,
+/// naming it, and the group is stopped.
+#[test]
+fn a_process_that_exits_before_it_is_ready_is_reported_at_once() {
+    let scratch = Scratch::new("quitter");
+    let attach = scratch.dir.join("quit.toml");
+    std::fs::write(
+        &attach,
+        "[[process]]\nname = \"quitter\"\ncommand = \"true\"\n",
+    )
+    .expect("attach file");
+    let out = crate::support::aviary(
+        &[
+            "run".as_ref(),
+            crate::support::shipped_scenario("default.toml").as_os_str(),
+            "--run".as_ref(),
+            scratch.run.as_ref(),
+            "--record".as_ref(),
+            scratch.record.as_os_str(),
+            "--attach".as_ref(),
+            attach.as_os_str(),
+        ],
+        &scratch,
+    );
+    let t = out.transcript();
+    assert_eq!(out.code(), Some(1), "{t}");
+    assert!(
+        t.lines().any(|l| l.contains("process `quitter` (pid ")
+            && l.contains("before it announced readiness (event id 16")),
+        "{t}"
+    );
+    assert!(
+        !t.contains("no ready signal"),
+        "it waited for the startup timeout\n{t}"
+    );
+    assert_nothing_left(&scratch, &spawned_pids(&out.stderr), &t);
+}

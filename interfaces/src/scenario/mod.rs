@@ -35,6 +35,7 @@ impl Scenario {
                 },
             }
         })?;
+        validate::array_lengths(&scenario, text, origin)?;
         validate::expand_swarm(&mut scenario, text, origin)?;
         validate::validate(&scenario, text, origin)?;
         Ok(Scenario {

@@ -137,6 +137,56 @@ impl Checker<'_> {
 
 use Key::{Index as I, Name as N};
 
+/// Refuses an array written longer than its field holds (`start = [0, 0, 2, 5]` for a
+/// point: serde reads the first three and drops the rest silently). The file's arrays
+/// are compared with the parsed scenario's, serialised back, wherever both have one at
+/// the same path.
+pub fn array_lengths(s: &Scenario, text: &str, origin: &str) -> Result<(), ScenarioError> {
+    let (Ok(raw), Ok(typed)) = (
+        toml::from_str::<toml::Value>(text),
+        toml::Value::try_from(s),
+    ) else {
+        return Ok(());
+    };
+    let c = Checker { text, origin };
+    let mut path = Vec::new();
+    longer_array(&c, &raw, &typed, &mut path)
+}
+
+fn longer_array(
+    c: &Checker<'_>,
+    raw: &toml::Value,
+    typed: &toml::Value,
+    path: &mut Vec<Key>,
+) -> Result<(), ScenarioError> {
+    match (raw, typed) {
+        (toml::Value::Table(r), toml::Value::Table(t)) => {
+            for (k, rv) in r {
+                if let Some(tv) = t.get(k) {
+                    path.push(Key::Field(k.clone()));
+                    longer_array(c, rv, tv, path)?;
+                    path.pop();
+                }
+            }
+        }
+        (toml::Value::Array(r), toml::Value::Array(t)) => {
+            if r.len() > t.len() {
+                return Err(c.fail(
+                    path,
+                    format!("{} elements given, the field holds {}", r.len(), t.len()),
+                ));
+            }
+            for (i, (rv, tv)) in r.iter().zip(t).enumerate() {
+                path.push(I(i));
+                longer_array(c, rv, tv, path)?;
+                path.pop();
+            }
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
 /// Generates the agents of a `[swarm]` scenario into `vehicles` (which must then be
 /// absent from the file); errors name the `swarm` field and its line.
 pub fn expand_swarm(s: &mut Scenario, text: &str, origin: &str) -> Result<(), ScenarioError> {

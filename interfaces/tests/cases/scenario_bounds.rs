@@ -103,8 +103,8 @@ fn a_mesh_vertex_far_outside_the_world_is_refused() {
     }
     let base = shipped("default");
     refused(
-        &replaced(&base, "goal = [", "goal = [1e7, "),
-        "goal = [1e7, ",
+        &replaced(&base, "goal = [0.0, 8.0, 2.0]", "goal = [1e7, 8.0, 2.0]"),
+        "goal = [1e7, 8.0, 2.0]",
         "vehicles[0].goal",
         "within ±",
     );
@@ -167,4 +167,31 @@ fn every_shipped_scenario_is_within_the_bounds() {
         }
     }
     assert!(n >= 10, "{n} shipped scenarios");
+}
+
+#[test]
+fn an_array_longer_than_its_field_is_refused() {
+    // `start` with 4 elements was accepted (serde kept the first three).
+    let base = shipped("default");
+    refused(
+        &replaced(
+            &base,
+            "goal = [0.0, 8.0, 2.0]",
+            "goal = [0.0, 8.0, 2.0, 5.0]",
+        ),
+        "goal = [0.0, 8.0, 2.0, 5.0]",
+        "vehicles[0].goal",
+        "4 elements given, the field holds 3",
+    );
+    let n4 = shipped("ch8_n4_obstacle");
+    refused(
+        &replaced(
+            &n4,
+            "goal = [50.0, 50.0, 80.0]",
+            "goal = [50.0, 50.0, 80.0, 1.0]",
+        ),
+        "goal = [50.0, 50.0, 80.0, 1.0]",
+        "swarm.goal",
+        "4 elements given",
+    );
 }

@@ -376,12 +376,15 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                         ));
                     }
                 }
-                MemberKind::Process { lockstep, .. } => {
+                MemberKind::Process { index, lockstep } => {
                     // A custom process may finish early unless the lockstep waits for
-                    // it; after the run it may end by SIGTERM (we sent it).
+                    // it; after the run it may end by SIGTERM (we sent it). One that
+                    // ends before announcing readiness would hold the start for the
+                    // startup timeout: it is reported at once.
                     let by_sigterm = std::os::unix::process::ExitStatusExt::signal(&status)
                         == Some(libc::SIGTERM);
-                    if (status.success() && (!lockstep || ended_normally))
+                    let was_ready = ready_ids.contains(&(PROCESS_ID_BASE + index as u64));
+                    if (status.success() && (!lockstep || ended_normally) && was_ready)
                         || (by_sigterm && roles_done_at.is_some())
                     {
                         continue;
@@ -392,11 +395,29 @@ fn supervise(req: &RunRequest<'_>) -> Result<Option<Abort>> {
                 MemberKind::Role(_) => m.name.clone(),
                 MemberKind::Process { .. } => format!("process `{}`", m.name),
             };
-            let what = format!(
-                "{who} (pid {}) {} at frame {last_frame}",
-                m.pid,
-                describe_exit(&status)
-            );
+            let before_ready = match m.kind {
+                MemberKind::Process { index, .. } if !started => {
+                    !ready_ids.contains(&(PROCESS_ID_BASE + index as u64))
+                }
+                _ => false,
+            };
+            let what = match before_ready {
+                true => format!(
+                    "{who} (pid {}) {} before it announced readiness (event id {} on \
+                     aviary/<run>/ready, docs/attach.md)",
+                    m.pid,
+                    describe_exit(&status),
+                    match m.kind {
+                        MemberKind::Process { index, .. } => PROCESS_ID_BASE + index as u64,
+                        MemberKind::Role(r) => r.id() as u64,
+                    }
+                ),
+                false => format!(
+                    "{who} (pid {}) {} at frame {last_frame}",
+                    m.pid,
+                    describe_exit(&status)
+                ),
+            };
             return Ok(stop_group(
                 &mut group,
                 &exit_waiter,
