@@ -12,6 +12,7 @@ mod bad_scenarios;
 mod ch4_ellipsoids;
 mod ch5_cases;
 mod ch5_flank;
+mod crash_safe;
 mod determinism;
 mod flocking;
 mod foxglove_channels;

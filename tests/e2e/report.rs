@@ -406,14 +406,40 @@ fn a_two_vehicle_report_has_the_fleet_figure() {
 }
 
 #[test]
-fn a_truncated_foreign_or_missing_recording_exits_2() {
+fn a_damaged_foreign_or_missing_recording_exits_2_and_a_truncated_one_is_drawn_with_a_warning() {
     let scratch = Scratch::new("report-bad");
     let o = run(&shipped_scenario("default.toml"), &scratch);
     assert_eq!(o.code(), Some(0), "{}", o.transcript());
     let bytes = std::fs::read(&scratch.record).expect("recording");
 
+    // A file cut in half (a killed recorder's): drawn from what is readable, with a
+    // warning (issue 12, defect 8).
     let truncated = scratch.dir.join("truncated.mcap");
     std::fs::write(&truncated, &bytes[..bytes.len() / 2]).expect("write");
+    let out = scratch.dir.join("out-truncated");
+    let o = aviary(
+        &[
+            "report".as_ref(),
+            truncated.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &scratch,
+    );
+    let t = o.transcript();
+    assert_eq!(o.code(), Some(0), "{t}");
+    assert!(
+        o.stderr.contains("is incomplete") && o.stderr.contains("aviary recover"),
+        "{t}"
+    );
+    assert!(out.join("index.html").exists(), "{t}");
+
+    // A finished file with bytes overwritten in the middle of a chunk.
+    let damaged = scratch.dir.join("damaged.mcap");
+    let mut broken = bytes.clone();
+    let mid = broken.len() / 2;
+    broken[mid..mid + 256].fill(0xa5);
+    std::fs::write(&damaged, &broken).expect("write");
     let foreign = scratch.dir.join("foreign.mcap");
     write_foreign_mcap(&foreign);
     let garbage = scratch.dir.join("garbage.mcap");
@@ -421,7 +447,7 @@ fn a_truncated_foreign_or_missing_recording_exits_2() {
     let missing = scratch.dir.join("missing.mcap");
 
     for (file, says) in [
-        (&truncated, "truncated or damaged"),
+        (&damaged, "truncated or damaged"),
         (&foreign, "not an Aviary recording"),
         (&garbage, "not a readable MCAP file"),
         (&missing, "No such file"),

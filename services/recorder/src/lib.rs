@@ -19,4 +19,4 @@ pub use encoding::{
     encode_slice_cdr, slice_padding, slice_schema_text, CDR_HEADER,
 };
 pub use sequence::{SequenceGap, SequenceTracker};
-pub use writer::{ChannelSpec, EncodedChannelSpec, McapRecorder, RecorderError};
+pub use writer::{ChannelSpec, EncodedChannelSpec, McapRecorder, RecorderError, ZSTD_LEVEL};

@@ -46,6 +46,15 @@ struct Recorded<T: std::fmt::Debug + aviary_interfaces::zero_copy::ZeroCopySend 
     vehicle: Option<u32>,
 }
 
+/// Longest wall time, and longest sim time, between two closed chunks (but see
+/// [`MIN_CHUNK_WALL`]).
+const FLUSH_EVERY: Duration = Duration::from_secs(1);
+/// Shortest wall time between two closed chunks: each chunk starts a zstd stream, and
+/// closing one every simulated second of a run at 45× real time cost 4 % of its
+/// real-time factor (measured); so a fast run closes one every 0.1 s of wall time
+/// (4.5 s of sim time at 45×), a real-time run every second of both.
+const MIN_CHUNK_WALL: Duration = Duration::from_millis(100);
+
 /// The Foxglove channels written beside the raw ones: the converter, the MCAP channel
 /// id of each of its outputs and their sequence counters.
 struct Foxglove {
@@ -435,7 +444,11 @@ fn run() -> Result<()> {
         buf: Vec::with_capacity(1 << 16),
         fox,
     };
+    // A chunk is closed every FLUSH_EVERY of wall time and of sim time (no more often
+    // than MIN_CHUNK_WALL), so a killed recorder loses at most that much (readers stop at the torn last chunk,
+    // `aviary recover` rewrites the rest complete).
     let mut last_flush = Instant::now();
+    let mut last_flush_stamp = 0u64;
     // Time blocked in the wait, and the clock frames drained: the rest of the loop's
     // wall time is the recorder's busy time (draining, encoding, compressing,
     // writing), reported in the `aviary.recorder` metadata record.
@@ -492,9 +505,15 @@ fn run() -> Result<()> {
                     d.drain(&mut sink)?;
                 }
             }
-            if last_flush.elapsed() >= Duration::from_secs(1) {
+            let stamp = latest.map_or(last_flush_stamp, |h| h.stamp_ns);
+            let since = last_flush.elapsed();
+            if since >= FLUSH_EVERY
+                || (since >= MIN_CHUNK_WALL
+                    && stamp.saturating_sub(last_flush_stamp) >= FLUSH_EVERY.as_nanos() as u64)
+            {
                 sink.mcap.flush()?;
                 last_flush = Instant::now();
+                last_flush_stamp = stamp;
             }
             if terminating {
                 return Ok(());

@@ -7,6 +7,7 @@ pub mod group;
 pub mod in_process;
 pub mod manifest;
 pub mod recording;
+pub mod recover;
 pub mod replay;
 pub mod report;
 pub mod resim;

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use aviary_interfaces::topics::RunName;
 use aviary_supervisor::attach::with_attached;
 use aviary_supervisor::manifest::{sweep_dead_runs, RunManifest, RunNameTaken};
+use aviary_supervisor::recover::{recover, RecoverArgs};
 use aviary_supervisor::replay::{replay, BadInput, ReplayArgs};
 use aviary_supervisor::report::{report, ReportArgs};
 use aviary_supervisor::resim::{resim, ResimArgs};
@@ -80,6 +81,9 @@ enum Cmd {
         #[command(subcommand)]
         cmd: TopicCmd,
     },
+    /// Rewrite what is readable of a recording its recorder did not finish (killed) as
+    /// a complete, indexed MCAP file (exit 0: written, 1: could not write, 2: bad input).
+    Recover(RecoverArgs),
     /// Remove what dead runs left behind (shared memory under /dev/shm, run
     /// directories under /tmp/aviary): runs whose supervisor is gone. Live runs are
     /// never touched; `aviary run` and `aviary replay` do the same at every start.
@@ -183,6 +187,31 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Cmd::Recover(args) => {
+            match recover(&args) {
+                Ok(r) => {
+                    println!(
+                    "recovered {} messages on {} channel(s) and {} metadata record(s){} into {}{}",
+                    r.messages,
+                    r.channels,
+                    r.metadata,
+                    r.last_log_time
+                        .map_or(String::new(), |t| format!(", up to t = {:.3} s", t as f64 * 1e-9)),
+                    r.out.display(),
+                    if r.input_was_finished {
+                        " (the input was already complete)"
+                    } else {
+                        ""
+                    }
+                );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("aviary recover: {e}");
+                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                }
+            }
+        }
         Cmd::Clean => {
             let swept = sweep_dead_runs();
             for r in &swept {

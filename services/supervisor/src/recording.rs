@@ -76,6 +76,8 @@ pub struct Recording {
     pub messages: Vec<RecordedMessage>,
     /// Channels with their message counts.
     pub channels: BTreeMap<String, u64>,
+    /// The file was not finished (its recorder was killed): read up to its torn end.
+    pub partial: bool,
 }
 
 /// Causal order of messages of the same frame (as the lockstep produces them): the
@@ -94,6 +96,26 @@ pub fn expected_layout(kind: TopicKind) -> u64 {
 
 /// Name of the metadata record the recorder writes (run, seed, scenario_toml, …).
 pub const RUN_METADATA: &str = "aviary.run";
+
+/// The MCAP magic that opens and closes a finished file.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Whether `bytes` end like a finished MCAP file (its footer and closing magic): a file
+/// whose recorder was killed does not, and is read up to its torn end.
+pub fn is_finished(bytes: &[u8]) -> bool {
+    bytes.len() >= 2 * MCAP_MAGIC.len() && bytes.ends_with(MCAP_MAGIC)
+}
+
+/// The warning a reader prints for a file that is not [`is_finished`].
+pub fn partial_warning(path: &Path) -> String {
+    format!(
+        "warning: {} is incomplete (no MCAP footer: its recorder did not finish it); reading \
+         it up to its torn end. `aviary recover {}` rewrites what is readable as a complete, \
+         indexed file",
+        path.display(),
+        path.display()
+    )
+}
 
 /// The recording's [`RUN_METADATA`] record, if it has one.
 pub fn run_metadata(bytes: &[u8]) -> Result<Option<BTreeMap<String, String>>, mcap::McapError> {
@@ -122,6 +144,7 @@ impl Recording {
             RecordingOpenError::NoMetadata { .. } => RecordingError::NoMetadata { path: p.clone() },
         })?;
         let meta = file.meta.clone();
+        let partial = file.is_partial();
         let scenario_text = meta.get("scenario_toml").cloned().unwrap_or_default();
         let scenario = Scenario::from_toml_str(&scenario_text, &format!("{p} (recorded scenario)"))
             .map_err(|source| RecordingError::Scenario {
@@ -161,6 +184,7 @@ impl Recording {
             scenario_text,
             messages,
             channels,
+            partial,
         })
     }
 
@@ -249,6 +273,22 @@ pub struct RecordingFile {
     /// The file, memory-mapped: pages are read on demand and may be dropped again, so a
     /// recording larger than memory streams.
     bytes: memmap2::Mmap,
+    /// No MCAP footer ([`RecordingFile::is_partial`]).
+    partial: bool,
+}
+
+/// [`run_metadata`] of the records before the first unreadable one.
+fn run_metadata_before_tear(bytes: &[u8]) -> Option<BTreeMap<String, String>> {
+    for rec in mcap::read::LinearReader::new(bytes).ok()? {
+        match rec {
+            Ok(mcap::records::Record::Metadata(m)) if m.name == RUN_METADATA => {
+                return Some(m.metadata)
+            }
+            Ok(_) => {}
+            Err(_) => return None,
+        }
+    }
+    None
 }
 
 impl RecordingFile {
@@ -259,10 +299,11 @@ impl RecordingFile {
             source,
         };
         let file = std::fs::File::open(path).map_err(read_err)?;
-        if file.metadata().map_err(read_err)?.is_dir() {
+        // Not a directory, a device (`/dev/zero` would map endless zeros) or a pipe.
+        if !file.metadata().map_err(read_err)?.is_file() {
             return Err(read_err(std::io::Error::new(
                 std::io::ErrorKind::InvalidInput,
-                "is a directory",
+                "is not a regular file",
             )));
         }
         // SAFETY: the map is read-only and private to this process. Recordings are
@@ -270,19 +311,35 @@ impl RecordingFile {
         // another process while mapped would fault (SIGBUS), which is the usual
         // contract of reading a file by mmap.
         let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
-        let meta = run_metadata(&bytes)
-            .map_err(|source| RecordingOpenError::Mcap {
-                path: path.to_path_buf(),
-                source,
-            })?
-            .ok_or_else(|| RecordingOpenError::NoMetadata {
-                path: path.to_path_buf(),
-            })?;
+        // Torn: an MCAP start without an MCAP end (anything else is not MCAP at all).
+        let partial = bytes.starts_with(MCAP_MAGIC) && !is_finished(&bytes);
+        let meta = match run_metadata(&bytes) {
+            Ok(m) => m,
+            // A torn file: the records before the tear count (the recorder writes the
+            // run metadata first).
+            Err(_) if partial => run_metadata_before_tear(&bytes),
+            Err(source) => {
+                return Err(RecordingOpenError::Mcap {
+                    path: path.to_path_buf(),
+                    source,
+                })
+            }
+        }
+        .ok_or_else(|| RecordingOpenError::NoMetadata {
+            path: path.to_path_buf(),
+        })?;
         Ok(RecordingFile {
             path: path.to_path_buf(),
             meta,
             bytes,
+            partial,
         })
+    }
+
+    /// The file has no MCAP footer (its recorder was killed): its messages end at the
+    /// last whole chunk, without an error ([`partial_warning`] says so).
+    pub fn is_partial(&self) -> bool {
+        self.partial
     }
 
     /// The whole file, as mapped.
@@ -291,11 +348,14 @@ impl RecordingFile {
     }
 
     /// Every message of the recording, in file order (the order the recorder wrote
-    /// them), each with its channel; stops at the first MCAP error.
+    /// them), each with its channel; stops at the first MCAP error (an error of a
+    /// finished file; a partial file just ends there).
     pub fn messages(&self) -> Result<RecordingMessages<'_>, mcap::McapError> {
         Ok(RecordingMessages {
             stream: mcap::MessageStream::new(&self.bytes)?,
             channels: BTreeMap::new(),
+            partial: self.partial,
+            ended: false,
         })
     }
 }
@@ -399,15 +459,28 @@ pub struct RecordingMessages<'a> {
     stream: mcap::MessageStream<'a>,
     /// Channels met so far, by MCAP id.
     channels: BTreeMap<u16, Arc<RecordedChannel>>,
+    /// A partial file ends at its first error.
+    partial: bool,
+    ended: bool,
 }
 
 impl<'a> Iterator for RecordingMessages<'a> {
     type Item = Result<ChannelMessage<'a>, mcap::McapError>;
 
     fn next(&mut self) -> Option<Self::Item> {
+        if self.ended {
+            return None;
+        }
         let m = match self.stream.next()? {
             Ok(m) => m,
-            Err(e) => return Some(Err(e)),
+            Err(_) if self.partial => {
+                self.ended = true;
+                return None;
+            }
+            Err(e) => {
+                self.ended = true;
+                return Some(Err(e));
+            }
         };
         let channel = self
             .channels

@@ -228,6 +228,9 @@ pub fn replay(args: &ReplayArgs) -> Result<ReplayOutcome> {
     };
     let keep = selector(&args.topics)?;
     let rec = Recording::load(&args.file, keep).map_err(|e| bad(e.to_string()))?;
+    if rec.partial {
+        eprintln!("aviary: {}", crate::recording::partial_warning(&args.file));
+    }
     let mut scenario = rec.scenario.clone();
     scenario.processes.clear();
     if let Some(a) = &args.attach {

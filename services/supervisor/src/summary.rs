@@ -343,11 +343,22 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         channel: channel.to_string(),
         expected,
     };
+    // A file its recorder did not finish (killed) is summarised up to its torn end.
+    let partial = bytes.starts_with(b"\x89MCAP0\r\n") && !crate::recording::is_finished(bytes);
+    if partial {
+        eprintln!("aviary: {}", crate::recording::partial_warning(path));
+    }
     for m in stream {
-        let m = m.map_err(|e| SummaryError::Read {
-            path: p.clone(),
-            message: e.to_string(),
-        })?;
+        let m = match m {
+            Ok(m) => m,
+            Err(_) if partial => break,
+            Err(e) => {
+                return Err(SummaryError::Read {
+                    path: p.clone(),
+                    message: e.to_string(),
+                })
+            }
+        };
         let topic = m.channel.topic.as_str();
         *summary.channel_counts.entry(topic.to_string()).or_default() += 1;
         // Only Aviary's own topics are decoded; others (Foxglove's) are counted.

@@ -153,6 +153,9 @@ impl RunData {
                 message: other.to_string(),
             },
         })?;
+        if file.is_partial() {
+            eprintln!("aviary report: {}", crate::recording::partial_warning(path));
+        }
         let text = file.meta.get("scenario_toml").cloned().unwrap_or_default();
         let scenario = Scenario::from_toml_str(&text, &format!("{p} (recorded scenario)"))
             .map_err(|e| ReportError::Scenario {

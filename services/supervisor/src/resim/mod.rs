@@ -275,6 +275,9 @@ pub fn resim(args: &ResimArgs) -> Result<ResimReport, ResimError> {
     }
     let file = recorded::open(&args.file)?;
     let path = file.path.as_path();
+    if file.is_partial() {
+        eprintln!("aviary resim: {}", crate::recording::partial_warning(path));
+    }
     let (text, origin) = match &args.scenario {
         Some(p) => (
             std::fs::read_to_string(p).map_err(|source| ResimError::ReadScenario {
