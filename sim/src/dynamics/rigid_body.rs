@@ -258,4 +258,102 @@ mod tests {
         ));
         assert_eq!(s, before);
     }
+
+    // Independent checks of the equations of motion (issue 12, "tests that prove less
+    // than they claim"): each against a closed form, not against the integrator.
+
+    #[test]
+    fn free_fall_follows_the_closed_form() {
+        for p in [
+            QuadrotorParams::research_1kg(),
+            QuadrotorParams::crazyflie(),
+        ] {
+            // Rotors held at their lowest speed from the start (no lag transient): a
+            // constant vertical acceleration a = 4 k_f ω_min² / m − g.
+            let w = p.rotor_speed_min;
+            let a = 4.0 * p.k_thrust * w * w / p.mass - p.gravity;
+            assert!(
+                a < -0.5 * p.gravity,
+                "the lowest thrust must not hold it up"
+            );
+            let z0 = 50.0;
+            let mut s = QuadrotorState::hover_at(Vec3::new(0.0, 0.0, z0), &p);
+            s.rotor_speeds = [w; 4];
+            let (dt, steps) = (1e-3, 2000);
+            for _ in 0..steps {
+                step(&p, &mut s, &[0.0; 4], dt).expect("valid step");
+            }
+            let t = dt * steps as f64;
+            // z(t) = z0 + a t²/2, v(t) = a t; RK4 is exact on a quadratic.
+            assert!(
+                (s.position.z - (z0 + 0.5 * a * t * t)).abs() < 1e-9,
+                "{s:?}"
+            );
+            assert!((s.velocity.z - a * t).abs() < 1e-9, "{s:?}");
+            assert!(s.position.xy().norm() < 1e-12 && s.attitude.angle() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_torque_free_spin_keeps_its_world_angular_momentum_and_energy() {
+        let p = QuadrotorParams::research_1kg();
+        let mut s = QuadrotorState::hover_at(Vec3::zeros(), &p);
+        // Equal rotor speeds: zero torque (the yaw torques of the two spin
+        // directions cancel), so only the gyroscopic term −ω × Jω acts.
+        let (_, torque) = mixer::wrench(&p, &s.rotor_speeds);
+        assert!(torque.norm() < 1e-15, "{torque}");
+        s.angular_velocity = Vec3::new(1.0, -0.4, 2.5);
+        let momentum =
+            |s: &QuadrotorState| s.attitude * p.inertia.component_mul(&s.angular_velocity);
+        let energy = |s: &QuadrotorState| {
+            0.5 * s
+                .angular_velocity
+                .dot(&p.inertia.component_mul(&s.angular_velocity))
+        };
+        let (l0, e0) = (momentum(&s), energy(&s));
+        let cmd = s.rotor_speeds;
+        let mut turned = 0.0f64;
+        for _ in 0..2000 {
+            step(&p, &mut s, &cmd, 1e-3).expect("valid step");
+            turned = turned.max(s.attitude.angle());
+        }
+        assert!(turned > 1.0, "it spun ({turned} rad)");
+        assert!(
+            (momentum(&s) - l0).norm() < 1e-9 * l0.norm(),
+            "L {} → {}",
+            l0,
+            momentum(&s)
+        );
+        assert!(
+            (energy(&s) - e0).abs() < 1e-9 * e0,
+            "E {e0} → {}",
+            energy(&s)
+        );
+        // J is not isotropic: ω itself precesses in the body (a real gyroscopic test).
+        assert!((s.angular_velocity - Vec3::new(1.0, -0.4, 2.5)).norm() > 1e-3);
+    }
+
+    #[test]
+    fn hover_thrust_is_the_weight_and_more_thrust_accelerates_by_the_excess() {
+        for p in [
+            QuadrotorParams::research_1kg(),
+            QuadrotorParams::crazyflie(),
+        ] {
+            let h = p.hover_rotor_speed();
+            let (thrust, torque) = mixer::wrench(&p, &[h; 4]);
+            assert!(
+                (thrust - p.mass * p.gravity).abs() < 1e-12 * thrust,
+                "{thrust}"
+            );
+            assert!(torque.norm() < 1e-12);
+            // 10 % more rotor speed: 21 % more thrust, a = 0.21 g upwards, level.
+            let mut s = QuadrotorState::hover_at(Vec3::zeros(), &p);
+            s.rotor_speeds = [1.1 * h; 4];
+            let a = linear_acceleration(&p, &s);
+            assert!(
+                (a - Vec3::new(0.0, 0.0, 0.21 * p.gravity)).norm() < 1e-12,
+                "{a}"
+            );
+        }
+    }
 }
