@@ -45,7 +45,13 @@ fn a_child_killed_mid_run_aborts_the_run_and_leaves_nothing_behind() {
     let children = spawned_pids(&out.stderr);
     assert_eq!(children.len(), ROLES.len(), "spawned lines\n{t}");
     assert_nothing_left(&scratch, &children, &t);
-    // The others were stopped gently: the recorder closed a readable file.
+    // The others were stopped gently: the recorder finished its file (footer and
+    // closing magic), which a strict reader reads whole.
+    let bytes = std::fs::read(&scratch.record).expect("the recording");
+    assert!(
+        bytes.ends_with(b"\x89MCAP0\r\n"),
+        "the recorder did not finish its file\n{t}"
+    );
     let rec = Recording::read(&scratch.record);
     assert!(
         rec.count("/v0/state") > 0,

@@ -1,6 +1,9 @@
-//! With avoidance disabled the vehicle flies into the sphere: the run fails and says so.
+//! With avoidance disabled the vehicle flies into the sphere: the run fails and says so,
+//! the planner never switched mode, and the recorded clearance went down to the
+//! vehicle's collision radius (it touched the sphere).
 
-use aviary_interfaces::msgs::{event_kind, Event};
+use aviary_interfaces::msgs::{event_kind, Event, State};
+use aviary_interfaces::vehicles::QuadrotorParams;
 
 use crate::support::{
     assert_nothing_left, run, shipped_scenario, spawned_pids, Recording, Scratch,
@@ -31,5 +34,25 @@ fn without_avoidance_the_vehicle_collides_and_the_run_fails() {
             .iter()
             .map(|e| (e.kind, e.text_str()))
             .collect::<Vec<_>>()
+    );
+    let switches = events
+        .iter()
+        .filter(|e| e.kind == event_kind::MODE_SWITCH)
+        .count();
+    assert_eq!(
+        switches, 0,
+        "avoidance is off, yet the planner switched mode\n{t}"
+    );
+    // `State.clearance` is the distance from the centre of mass to the nearest surface:
+    // a collision means it came within the vehicle's collision radius.
+    let radius = QuadrotorParams::research_1kg().radius;
+    let lowest = rec
+        .decode::<State>("/v0/state")
+        .iter()
+        .map(|s| s.clearance)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest <= radius,
+        "the recorded clearance only fell to {lowest} m (collision radius {radius} m)\n{t}"
     );
 }
