@@ -3,8 +3,11 @@
 //! it sends (a NaN command is rejected, naming the process) and waits for it (a missing
 //! command is a lockstep fault that names the process, not control).
 
+use aviary_interfaces::msgs::{event_kind, AttitudeThrust, Event, State};
+use aviary_interfaces::scenario::Scenario;
+
 use crate::support::{
-    assert_nothing_left, aviary, python, shipped_scenario, spawned_pids, Scratch,
+    assert_nothing_left, aviary, python, shipped_scenario, spawned_pids, Recording, Scratch,
 };
 
 /// A pilot that takes the command slot, announces readiness, sends one NaN command for
@@ -94,4 +97,46 @@ fn a_granted_command_topic_is_handed_over_and_its_owner_is_validated_and_blamed(
     );
     let children = spawned_pids(&out.stderr);
     assert_nothing_left(&scratch, &children, &t);
+
+    // The recording: the pilot's NaN command is there, so is the sim's FAULT naming
+    // the pilot, and the vehicle never flew it (finite states, held at its start by
+    // the previous setpoint until the run was stopped).
+    let rec = Recording::read(&scratch.record);
+    let commands = rec.decode::<AttitudeThrust>("/v0/command");
+    assert!(
+        commands.iter().any(|c| c.thrust.is_nan()),
+        "the NaN command was not recorded: {commands:?}"
+    );
+    let faults: Vec<Event> = rec
+        .decode::<Event>("/events")
+        .into_iter()
+        .filter(|e| e.kind == event_kind::FAULT)
+        .collect();
+    assert!(
+        faults
+            .iter()
+            .any(|e| e.source_str() == "pilot"
+                && e.text_str().contains("rejected command of vehicle 0")),
+        "no recorded FAULT names the pilot: {:?}",
+        faults
+            .iter()
+            .map(|e| (e.source_str(), e.text_str()))
+            .collect::<Vec<_>>()
+    );
+    let start = Scenario::from_file(&scenario).expect("scenario").vehicles[0].start;
+    let states = rec.decode::<State>("/v0/state");
+    // Frame 0 (the NaN answered) and the next state frame, integrated with the held
+    // setpoint; then the lockstep waits for the silent pilot until the timeout.
+    assert!(states.len() >= 2, "{} states", states.len());
+    for s in &states {
+        let off: f64 = (0..3)
+            .map(|k| (s.position[k] - start[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            s.position.iter().all(|x| x.is_finite()) && off < 0.5,
+            "frame {}: the vehicle moved {off} m from its start (flew the NaN?)",
+            s.header.frame
+        );
+    }
 }
