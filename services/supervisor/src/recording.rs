@@ -98,12 +98,35 @@ pub fn expected_layout(kind: TopicKind) -> u64 {
 pub const RUN_METADATA: &str = "aviary.run";
 
 /// The MCAP magic that opens and closes a finished file.
-const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// Whether `bytes` end like a finished MCAP file (its footer and closing magic): a file
 /// whose recorder was killed does not, and is read up to its torn end.
 pub fn is_finished(bytes: &[u8]) -> bool {
     bytes.len() >= 2 * MCAP_MAGIC.len() && bytes.ends_with(MCAP_MAGIC)
+}
+
+/// A file that starts as MCAP and does not end as a finished one (its recorder was
+/// killed); anything that does not start as MCAP is not MCAP at all.
+pub fn is_torn(bytes: &[u8]) -> bool {
+    bytes.starts_with(MCAP_MAGIC) && !is_finished(bytes)
+}
+
+/// Memory-maps the recording at `path` for reading: a regular file only (not a
+/// directory, a pipe, or a device — `/dev/zero` would map endless zeros).
+pub fn map_recording(path: &Path) -> std::io::Result<memmap2::Mmap> {
+    let file = std::fs::File::open(path)?;
+    if !file.metadata()?.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is not a regular file",
+        ));
+    }
+    // SAFETY: the map is read-only and private to this process. Recordings are written
+    // once, by the recorder, before they are read; a file truncated by another process
+    // while mapped would fault (SIGBUS), which is the usual contract of reading a file
+    // by mmap.
+    unsafe { memmap2::Mmap::map(&file) }
 }
 
 /// The warning a reader prints for a file that is not [`is_finished`].
@@ -298,21 +321,8 @@ impl RecordingFile {
             path: path.to_path_buf(),
             source,
         };
-        let file = std::fs::File::open(path).map_err(read_err)?;
-        // Not a directory, a device (`/dev/zero` would map endless zeros) or a pipe.
-        if !file.metadata().map_err(read_err)?.is_file() {
-            return Err(read_err(std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                "is not a regular file",
-            )));
-        }
-        // SAFETY: the map is read-only and private to this process. Recordings are
-        // written once, by the recorder, before they are read; a file truncated by
-        // another process while mapped would fault (SIGBUS), which is the usual
-        // contract of reading a file by mmap.
-        let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
-        // Torn: an MCAP start without an MCAP end (anything else is not MCAP at all).
-        let partial = bytes.starts_with(MCAP_MAGIC) && !is_finished(&bytes);
+        let bytes = map_recording(path).map_err(read_err)?;
+        let partial = is_torn(&bytes);
         let meta = match run_metadata(&bytes) {
             Ok(m) => m,
             // A torn file: the records before the tear count (the recorder writes the

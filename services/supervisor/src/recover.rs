@@ -92,16 +92,8 @@ pub fn recover(args: &RecoverArgs) -> Result<Recovered, RecoverError> {
         path: path.clone(),
         source,
     };
-    let file = std::fs::File::open(path).map_err(read_err)?;
-    if !file.metadata().map_err(read_err)?.is_file() {
-        return Err(read_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "is not a regular file",
-        )));
-    }
-    // SAFETY: a read-only private map of a file this process does not write.
-    let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
-    if !bytes.starts_with(b"\x89MCAP0\r\n") {
+    let bytes = crate::recording::map_recording(path).map_err(read_err)?;
+    if !bytes.starts_with(crate::recording::MCAP_MAGIC) {
         return Err(RecoverError::NotMcap { path: path.clone() });
     }
     let out = args.out.clone().unwrap_or_else(|| default_out(path));

@@ -286,10 +286,7 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         path: p.clone(),
         message: e.to_string(),
     };
-    let file = std::fs::File::open(path).map_err(read_err)?;
-    // SAFETY: read-only private map of a finished recording (see
-    // `RecordingFile::open`).
-    let bytes = unsafe { memmap2::Mmap::map(&file) }.map_err(read_err)?;
+    let bytes = crate::recording::map_recording(path).map_err(read_err)?;
     let bytes: &[u8] = &bytes;
     let mut swarm = SwarmAccumulator::new(s);
     let n = s.vehicles.len();
@@ -344,7 +341,7 @@ pub fn summarize(path: &Path, s: &Scenario) -> Result<RunSummary, SummaryError> 
         expected,
     };
     // A file its recorder did not finish (killed) is summarised up to its torn end.
-    let partial = bytes.starts_with(b"\x89MCAP0\r\n") && !crate::recording::is_finished(bytes);
+    let partial = crate::recording::is_torn(bytes);
     if partial {
         eprintln!("aviary: {}", crate::recording::partial_warning(path));
     }
