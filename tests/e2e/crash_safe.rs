@@ -4,8 +4,6 @@
 //! as a complete, indexed file that a strict reader reads whole. A device such as
 //! `/dev/zero` is refused at once (it would map endless zeros).
 
-use std::time::Duration;
-
 use crate::support::{aviary, shipped_scenario, Recording, Running, Scratch};
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
@@ -22,8 +20,11 @@ fn a_killed_recorders_file_is_read_with_a_warning_and_recovered_whole() {
     running.wait_for_stderr("the `running` line", |l| {
         l.contains("processes ready; running")
     });
-    // Real time: 2.5 s of flight, at least two closed chunks.
-    std::thread::sleep(Duration::from_millis(2500));
+    // Real time, until the planner switches to avoidance (≈ 5.5 s of sim time): the
+    // recorder has closed a chunk per simulated second by then.
+    running.wait_for_stderr("the switch to ObstacleAvoidance", |l| {
+        l.contains("-> ObstacleAvoidance")
+    });
     let recorder = running.pid_of("recorder");
     // SAFETY: kill(2) on this run's recorder, alive (the run is going).
     assert_eq!(unsafe { libc::kill(recorder as i32, libc::SIGKILL) }, 0);
@@ -81,8 +82,9 @@ fn a_killed_recorders_file_is_read_with_a_warning_and_recovered_whole() {
         t.contains(&format!("recovered {n} messages")),
         "the strict reader reads {n} messages\n{t}"
     );
-    // At least 2 s of states at 100 Hz survived the kill.
-    assert!(rec.count("/v0/state") >= 200, "{:?}", rec.counts());
+    // At least 3 s of the ≥ 5 s flown, at 100 Hz, survived the kill (chunks close
+    // every simulated second; the recorder lags at most `max_lag_frames`).
+    assert!(rec.count("/v0/state") >= 300, "{:?}", rec.counts());
     // The recovered file's control outputs are what control computes from its inputs.
     let o = aviary(
         &[
