@@ -3,14 +3,13 @@
 //! one.
 //!
 //! A run name is *claimed* ([`RunManifest::claim`]) before anything of the run is
-//! created: the manifest is written with `O_EXCL`, so of two supervisors starting with
+//! created: the manifest is hard-linked into place (`O_EXCL` semantics), so of two supervisors starting with
 //! the same `--run` at once exactly one gets it, and a name whose supervisor is alive
 //! is refused ([`RunNameTaken`]) instead of its files being deleted under the live run.
 //! A run whose supervisor is gone (SIGKILL, a crash, a power cut) is *dead*; every
 //! `aviary run` and `aviary replay` sweeps the dead runs' shared memory and directories
 //! first ([`sweep_dead_runs`]), and `aviary clean` does it on demand.
 
-use std::io::Write;
 use std::path::Path;
 use std::time::Duration;
 
@@ -62,7 +61,7 @@ impl Drop for ManifestGuard {
 
 impl RunManifest {
     /// Claims `run` for this process (module doc): sweeps the dead runs (this name's
-    /// too), then writes the manifest with `O_EXCL`. A live run of that name is
+    /// too), then links the manifest into place (`O_EXCL` semantics). A live run of that name is
     /// refused with [`RunNameTaken`] (nothing of it is touched).
     pub fn claim(run: &RunName, kind: &str, scenario: &str) -> Result<ManifestGuard> {
         sweep_dead_runs();
@@ -80,50 +79,42 @@ impl RunManifest {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         let text = toml::to_string(&m).context("serialising the run manifest")?;
-        // Twice at most: a manifest found dead is removed (with the rest of its run)
-        // and the claim retried once.
+        // The manifest is written whole to a file of this process, then hard-linked to
+        // its name: the link fails if the name exists (O_EXCL semantics), and no reader
+        // ever sees a half-written manifest. Twice at most: a manifest found dead is
+        // removed (with the rest of its run) and the claim retried once.
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let tmp = dir.join(format!("run.toml.{}.tmp", std::process::id()));
         for _ in 0..2 {
-            match std::fs::OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&path)
-            {
-                Ok(mut f) => {
-                    f.write_all(text.as_bytes())
-                        .with_context(|| format!("writing {}", path.display()))?;
-                    return Ok(ManifestGuard(path));
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    match Self::read(run) {
-                        Some(other) if other.alive() => {
-                            return Err(RunNameTaken {
-                                run: run.to_string(),
-                                kind: other.kind,
-                                scenario: other.scenario,
-                                pid: other.pid,
-                            }
-                            .into())
-                        }
-                        // Dead, or being written this instant by a starting supervisor
-                        // (unreadable): a dead one goes; an unreadable one is left
-                        // to its writer, and the retry reports it as taken below.
-                        Some(_) => {
-                            remove_run_resources(run);
-                            if let Some(dir) = path.parent() {
-                                std::fs::create_dir_all(dir)
-                                    .with_context(|| format!("creating {}", dir.display()))?;
-                            }
-                        }
-                        None => std::thread::sleep(Duration::from_millis(50)),
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            std::fs::write(&tmp, &text).with_context(|| format!("writing {}", tmp.display()))?;
+            let linked = std::fs::hard_link(&tmp, &path);
+            let _ = std::fs::remove_file(&tmp);
+            match linked {
+                Ok(()) => return Ok(ManifestGuard(path)),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => match Self::read(run) {
+                    Some(other) if !other.alive() => {
+                        remove_run_resources(run);
                     }
-                }
+                    // Alive, or unreadable (not written by a supervisor: never swept
+                    // while young, see `sweep_dead_runs`): taken.
+                    other => {
+                        return Err(RunNameTaken {
+                            run: run.to_string(),
+                            kind: other.as_ref().map_or("unknown".into(), |m| m.kind.clone()),
+                            scenario: other.as_ref().map_or("?".into(), |m| m.scenario.clone()),
+                            pid: other.map_or(0, |m| m.pid),
+                        }
+                        .into())
+                    }
+                },
                 Err(e) => return Err(e).with_context(|| format!("creating {}", path.display())),
             }
         }
         let other = Self::read(run);
         Err(RunNameTaken {
             run: run.to_string(),
-            kind: other.as_ref().map_or("a start".into(), |m| m.kind.clone()),
+            kind: other.as_ref().map_or("unknown".into(), |m| m.kind.clone()),
             scenario: other.as_ref().map_or("?".into(), |m| m.scenario.clone()),
             pid: other.map_or(0, |m| m.pid),
         }
