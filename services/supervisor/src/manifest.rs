@@ -241,6 +241,14 @@ pub fn sweep_dead_runs() -> Vec<SweptRun> {
 mod tests {
     use super::*;
 
+    /// Sweeping is global (every run under `/tmp/aviary`): the tests that sweep or
+    /// claim (which sweeps) run one at a time, so none sweeps another's dead run.
+    static SWEEPING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+    fn one_at_a_time() -> std::sync::MutexGuard<'static, ()> {
+        SWEEPING.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// A run name unique to this test process.
     fn name(tag: &str) -> RunName {
         RunName::new(&format!("m{tag}{}", std::process::id())).expect("valid")
@@ -275,6 +283,7 @@ mod tests {
 
     #[test]
     fn a_dead_supervisors_run_is_swept_and_a_live_ones_is_not() {
+        let _serial = one_at_a_time();
         let (dead, live) = (name("dead"), name("live"));
         let dead_shm = leave_behind(&dead, Some(dead_pid()));
         // This test binary is an `aviary…` process, alive.
@@ -294,6 +303,7 @@ mod tests {
 
     #[test]
     fn a_live_runs_name_is_refused_and_a_dead_ones_is_reclaimed() {
+        let _serial = one_at_a_time();
         let run = name("claim");
         leave_behind(&run, Some(std::process::id()));
         let err = RunManifest::claim(&run, "run", "ch5_case1").expect_err("live");
@@ -319,6 +329,7 @@ mod tests {
 
     #[test]
     fn an_unclaimed_fresh_run_directory_is_left_alone() {
+        let _serial = one_at_a_time();
         let run = name("fresh");
         let shm = leave_behind(&run, None);
         let swept = sweep_dead_runs();
